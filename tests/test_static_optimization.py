@@ -157,6 +157,42 @@ def test_flv_compliant_converges_and_meets_the_moments(subject):
     assert 0.3 < fiber.min() and fiber.max() < 1.8
 
 
+@pytest.mark.parametrize("model_name", ["subject01_gait2354", "moco_2d_gait"])
+def test_tendon_equilibrium_matches_bisection(model_name):
+    """Safeguarded Newton (cold and warm-started) finds the fiber lengths a 44-halving
+    bisection finds, for Thelen (gait2354) and DeGroote-Fregly (moco_2d_gait) tendons."""
+    from staticdyn.static.compliant import (
+        _over_frames,
+        _tendon_function,
+        compliant_fiber_states,
+        rigid_fiber_states,
+    )
+
+    model = load_model(model_name)
+    pose = np.array([c.default_value for c in model.coordinates])
+    q = pose + np.linspace(-0.2, 0.2, 6)[:, None]
+    paths = muscle_paths(model, q, np.zeros_like(q))
+    length, speed = paths["length"], paths["lengthening_speed"]
+    f0 = np.array([m.max_isometric_force for m in model.muscles])
+    fractions = np.linspace(0.0, 0.9, length.size).reshape(length.shape)
+    force = fractions * f0
+    rigid_length, _ = rigid_fiber_states(model, length, speed)
+    tendon = _over_frames(model, _tendon_function(model), length.shape[0])
+    lower, upper = np.full_like(length, 0.05), rigid_length.copy()
+    for _ in range(44):
+        middle = 0.5 * (lower + upper)
+        stretched = tendon(length, middle)[0] > fractions
+        lower = np.where(stretched, middle, lower)
+        upper = np.where(stretched, upper, middle)
+    bisection = np.where(fractions <= 1e-9, rigid_length, 0.5 * (lower + upper))
+    time = np.arange(length.shape[0]) * 0.01
+    cold = compliant_fiber_states(model, time, length, speed, force, None)
+    warm = compliant_fiber_states(model, time, length, speed, force, None,
+                                  guess=bisection + 0.01)
+    for states in (cold, warm):
+        np.testing.assert_allclose(states["normalized_fiber_length"], bisection, atol=1e-11)
+
+
 # ----------------------------------------------------------------------------------------------
 # bad input
 # ----------------------------------------------------------------------------------------------

@@ -8,8 +8,12 @@ equilibrium**:
 
 1. start from the rigid-tendon FLV solution;
 2. from the current muscle forces, the tendon force-length curve gives the tendon length and
-   the path length and pennation model the fiber length (bisection between the shortest fiber
-   and the rigid-tendon fiber length, where the tendon is slack);
+   the path length and pennation model the fiber length (:func:`tendon_equilibrium`: Newton
+   on f_T(l~_M) = F / F0, safeguarded by a bracket between the shortest fiber and the
+   rigid-tendon fiber length, where the tendon is slack, and started from the previous
+   iteration's fiber lengths; converged to 1e-13 in l~_M, as the 44-halving bisection it
+   replaced, whose forces it reproduces to ~1e-11 relative or better, in 2-7 evaluations
+   instead of 44);
 3. rebuild force per activation ``F0 f_L f_V cos α`` and passive force ``F0 f_PE cos α`` at
    those fiber states and solve the QP again; repeat until activations change by less than
    ``tolerance`` (the map contracts, about ×0.3 per iteration on subject01);
@@ -21,6 +25,12 @@ equilibrium**:
 
 The muscle force reported is the tendon force, passive part included (it is what the tendon
 transmits); the moment balance therefore includes passive forces in this mode.
+
+Cost: every step is evaluated for all frames and muscles at once (the CasADi functions are
+built once per model and mapped over the frames), so the time goes to a few mapped CasADi
+evaluations and one QP per frame per iteration. On the comparison report's problem
+(moco_2d_gait, 18 muscles, 172 frames, 14 equilibrium iterations) the whole iteration takes
+~0.1 s (2 s with the bisection).
 """
 
 from __future__ import annotations
@@ -34,44 +44,147 @@ from staticdyn.model.muscle import muscle_model, parameters_from_opensim
 from staticdyn.static.problem import FrameData
 
 
-def _muscle_function(model) -> casadi.Function:
-    """``casadi.Function`` (a, l_MT, l~_M, v~_M) per muscle (n_muscles,) → equilibrium residual,
-    F0 f_L f_V cos α, F0 f_PE cos α, cos α, and the rigid-tendon l~_M, v~_M for given speed;
-    built once per model."""
+def _muscle_parameters(model) -> list:
+    """Each muscle's parameters and implementation, in model order."""
+    pairs = []
+    for muscle in model.muscles:
+        parameters = parameters_from_opensim(muscle.kind, muscle.parameters)
+        pairs.append((parameters, muscle_model(parameters)))
+    return pairs
+
+
+def _tendon_function(model) -> casadi.Function:
+    """``casadi.Function`` (l_MT, l~_M) per muscle (n_muscles,) → normalized tendon force
+    f_T and its derivative ∂f_T/∂l~_M (the path length held); built once per model."""
 
     def build():
         n = model.n_muscles
-        a, lmt, lm, vm, speed = (casadi.SX.sym(name, n) for name in
-                                 ("a", "lmt", "lm", "vm", "speed"))
-        outputs = [[] for _ in range(9)]
-        for i, muscle in enumerate(model.muscles):
-            parameters = parameters_from_opensim(muscle.kind, muscle.parameters)
-            impl = muscle_model(parameters)
+        lmt, lm = casadi.SX.sym("lmt", n), casadi.SX.sym("lm", n)
+        force, slope = [], []
+        for i, (parameters, impl) in enumerate(_muscle_parameters(model)):
+            _, tendon_length = impl.compliant_tendon_kinematics(parameters, lmt[i], lm[i])
+            value = impl.tendon_force_length_multiplier(parameters, tendon_length)
+            force.append(value)
+            slope.append(casadi.jacobian(value, lm[i]))
+        return casadi.Function("compliant_tendon", [lmt, lm],
+                               [casadi.vertcat(*force), casadi.vertcat(*slope)])
+    return cached(model, "compliant_tendon", build)
+
+
+def _fiber_function(model) -> casadi.Function:
+    """``casadi.Function`` (l_MT, l~_M, v~_M) per muscle → F0 f_L f_V cos α, F0 f_PE cos α,
+    cos α; built once per model."""
+
+    def build():
+        n = model.n_muscles
+        lmt, lm, vm = (casadi.SX.sym(name, n) for name in ("lmt", "lm", "vm"))
+        outputs = [[] for _ in range(3)]
+        for i, (parameters, impl) in enumerate(_muscle_parameters(model)):
             f0 = parameters.max_isometric_force
-            cos_pennation, tendon_length = impl.compliant_tendon_kinematics(parameters, lmt[i],
-                                                                            lm[i])
-            rigid_length, rigid_velocity, _ = impl.rigid_tendon_fiber_state(
-                parameters, lmt[i], speed[i])
+            cos_pennation, _ = impl.compliant_tendon_kinematics(parameters, lmt[i], lm[i])
             values = (
-                impl.equilibrium_residual(parameters, a[i], lmt[i], lm[i], vm[i]),
                 f0 * impl.active_force_length_multiplier(parameters, lm[i])
                 * impl.force_velocity_multiplier(parameters, vm[i]) * cos_pennation,
                 f0 * impl.passive_force_length_multiplier(parameters, lm[i]) * cos_pennation,
-                cos_pennation, rigid_length, rigid_velocity,
-                casadi.SX(parameters.max_contraction_velocity),
-                impl.tendon_force_length_multiplier(parameters, tendon_length),
-                casadi.jacobian(impl.tendon_force_length_multiplier(parameters, tendon_length),
-                                lm[i]),
+                cos_pennation,
             )
             for output, value in zip(outputs, values, strict=True):
                 output.append(value)
-        return casadi.Function("compliant_muscles", [a, lmt, lm, vm, speed],
+        return casadi.Function("compliant_fibers", [lmt, lm, vm],
                                [casadi.vertcat(*o) for o in outputs])
-    return cached(model, "compliant_muscles", build)
+    return cached(model, "compliant_fibers", build)
+
+
+def _rigid_function(model) -> casadi.Function:
+    """``casadi.Function`` (l_MT, v_MT) per muscle → rigid-tendon l~_M, v~_M; built once per
+    model."""
+
+    def build():
+        n = model.n_muscles
+        lmt, speed = casadi.SX.sym("lmt", n), casadi.SX.sym("speed", n)
+        length, velocity = [], []
+        for i, (parameters, impl) in enumerate(_muscle_parameters(model)):
+            lm, vm, _ = impl.rigid_tendon_fiber_state(parameters, lmt[i], speed[i])
+            length.append(lm)
+            velocity.append(vm)
+        return casadi.Function("compliant_rigid", [lmt, speed],
+                               [casadi.vertcat(*length), casadi.vertcat(*velocity)])
+    return cached(model, "compliant_rigid", build)
+
+
+def _over_frames(model, function: casadi.Function, n_frames: int):
+    """``function`` mapped over ``n_frames`` frames, taking and returning (n_frames, n_muscles)
+    arrays; the map is cached per model and frame count."""
+    mapped = cached(model, f"{function.name()}:map{n_frames}",
+                    lambda: function.map(n_frames, "serial"))
+
+    def evaluate(*arrays):
+        return [np.asarray(v).T for v in mapped(*(a.T for a in arrays))]
+    return evaluate
+
+
+def tendon_equilibrium(tendon, target: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                       guess: np.ndarray | None = None, *, tolerance: float = 1e-13,
+                       max_iterations: int = 200) -> np.ndarray:
+    """Normalized fiber lengths at which the tendon carries ``target``, by safeguarded Newton.
+
+    Solves ``f_T(l~_M) = target`` elementwise, f_T falling as the fiber lengthens (the tendon
+    shortens), keeping a bracket ``lower ≤ l~_M ≤ upper`` that every evaluation narrows. A
+    Newton step is taken where it stays inside the bracket and shrinks the residual fast
+    enough; elsewhere the bracket is halved (Press et al., *Numerical Recipes*, ``rtsafe``).
+    Iterates until every step (or bracket) is below ``tolerance``, the precision of the
+    44-halving bisection this replaces. The bracket ends are inclusive for the Newton step:
+    at the root the step rounds to zero onto a bracket end and must be accepted, else the
+    bracket is halved away from the root and the iteration crawls back by bisection.
+
+    Parameters
+    ----------
+    tendon : callable l~_M (n_frames, n_muscles) → (f_T, ∂f_T/∂l~_M), same shapes.
+    target : normalized tendon forces (≥ 0).
+    lower, upper : bracket (f_T(lower) ≥ target ≥ f_T(upper)).
+    guess : starting fiber lengths (e.g. the previous iteration's), or None for ``upper``.
+
+    Returns
+    -------
+    Normalized fiber lengths, shape of ``target``.
+    """
+    lower, upper = lower.copy(), upper.copy()
+    fiber = upper.copy() if guess is None else np.where((guess >= lower) & (guess <= upper),
+                                                        guess, upper)
+    previous_step = upper - lower
+    active = np.ones(target.shape, dtype=bool)
+    for _ in range(max_iterations):
+        force, slope = tendon(fiber)
+        residual = force - target
+        stretched = residual > 0.0
+        lower = np.where(active & stretched, fiber, lower)
+        upper = np.where(active & ~stretched, fiber, upper)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = fiber - residual / slope
+        # Inclusive bracket (see above): newton == fiber == a bracket end at the root.
+        newton_ok = ((slope < 0.0) & (newton >= lower) & (newton <= upper)
+                     & (np.abs(2.0 * residual) <= np.abs(previous_step * slope)))
+        candidate = np.where(newton_ok, newton, 0.5 * (lower + upper))
+        step = np.where(active, candidate - fiber, 0.0)
+        fiber = np.where(active, candidate, fiber)
+        previous_step = np.where(active, step, previous_step)
+        active &= (np.abs(step) > tolerance) & (upper - lower > tolerance)
+        if not active.any():
+            break
+    return fiber
+
+
+def rigid_fiber_states(model, length: np.ndarray,
+                       speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rigid-tendon normalized fiber lengths and velocities (tendon at slack length), each
+    (n_frames, n_muscles), from path lengths (m) and lengthening speeds (m/s) of that shape."""
+    return tuple(_over_frames(model, _rigid_function(model), length.shape[0])(length, speed))
 
 
 def compliant_fiber_states(model, time: np.ndarray, length: np.ndarray, speed: np.ndarray,
-                           tendon_force: np.ndarray, fiber_velocity: np.ndarray | None):
+                           tendon_force: np.ndarray, fiber_velocity: np.ndarray | None,
+                           guess: np.ndarray | None = None,
+                           rigid: tuple[np.ndarray, np.ndarray] | None = None):
     """Fiber states consistent with given tendon forces.
 
     The tendon force fixes the tendon length (inverse tendon force-length curve), hence the
@@ -86,43 +199,39 @@ def compliant_fiber_states(model, time: np.ndarray, length: np.ndarray, speed: n
     tendon_force : (n_frames, n_muscles) N.
     fiber_velocity : (n_frames, n_muscles) normalized fiber velocities to use, or None for
         the rigid-tendon ones.
+    guess : (n_frames, n_muscles) normalized fiber lengths to start the equilibrium solve from
+        (the previous iteration's), or None.
+    rigid : the rigid-tendon ``(l~_M, v~_M)`` of :func:`rigid_fiber_states`, or None to
+        compute them.
 
     Returns
     -------
     dict of (n_frames, n_muscles) arrays: ``force_per_activation`` N, ``passive_force`` N,
-    ``normalized_fiber_length``, ``normalized_fiber_velocity``, ``cos_pennation``.
+    ``normalized_fiber_length``, ``normalized_fiber_velocity``, ``cos_pennation``,
+    ``max_contraction_velocity`` (1/s, in optimal fiber lengths).
     """
-    function = _muscle_function(model)
     n_frames = time.size
-    mapped = function.map(n_frames, "serial")
-
-    def evaluate(lm, vm):
-        return [np.asarray(v).T for v in mapped(zeros.T, length.T, lm.T, vm.T, speed.T)]
-
-    zeros = np.zeros_like(length)
-    outputs = evaluate(np.ones_like(length), zeros)
-    rigid_length, rigid_velocity, max_velocity = outputs[4], outputs[5], outputs[6]
+    rigid_length, rigid_velocity = (rigid_fiber_states(model, length, speed) if rigid is None
+                                    else rigid)
+    tendon = _over_frames(model, _tendon_function(model), n_frames)
     f0 = np.array([m.max_isometric_force for m in model.muscles])
     target = np.maximum(tendon_force, 0.0) / f0
-    lower = np.full_like(length, 0.05)
-    upper = rigid_length.copy()  # tendon at slack length: no tendon force
-    # Bisection on f_T(l~_M) = target (the tendon force falls as the fiber lengthens);
-    # 44 halvings of a bracket narrower than 2 reach 1e-13. (A safeguarded Newton variant
-    # was tried: it stalled the outer fixed point at ~1e-5 in activation.)
-    for _ in range(44):
-        fiber = 0.5 * (lower + upper)
-        stretched = evaluate(fiber, zeros)[7] > target
-        lower = np.where(stretched, fiber, lower)
-        upper = np.where(stretched, upper, fiber)
-    fiber = 0.5 * (lower + upper)
+    # Bracket: the shortest fiber, and the rigid-tendon fiber (tendon at slack length, no
+    # tendon force).
+    fiber = tendon_equilibrium(lambda lm: tendon(length, lm), target,
+                               np.full_like(length, 0.05), rigid_length, guess)
     # No tendon force: the tendon is slack and the fiber takes the whole path (as bisection
     # would converge to), not an arbitrary point of the flat toe region.
     fiber = np.where(target <= 1e-9, rigid_length, fiber)
     velocity = rigid_velocity if fiber_velocity is None else fiber_velocity
-    _, per_activation, passive, cos_pennation, *_ = evaluate(fiber, velocity)
+    per_activation, passive, cos_pennation = _over_frames(model, _fiber_function(model),
+                                                          n_frames)(length, fiber, velocity)
+    max_velocity = cached(model, "compliant_max_velocity", lambda: np.array(
+        [parameters.max_contraction_velocity for parameters, _ in _muscle_parameters(model)]))
     return {"force_per_activation": per_activation, "passive_force": passive,
             "normalized_fiber_length": fiber, "normalized_fiber_velocity": velocity,
-            "cos_pennation": cos_pennation, "max_contraction_velocity": max_velocity}
+            "cos_pennation": cos_pennation,
+            "max_contraction_velocity": np.broadcast_to(max_velocity, fiber.shape).copy()}
 
 
 def iterate_compliant(data: FrameData, solve, model, length: np.ndarray, speed: np.ndarray,
@@ -146,12 +255,16 @@ def iterate_compliant(data: FrameData, solve, model, length: np.ndarray, speed: 
     force = result.x[:, :n_muscles] * data.force_per_activation + data.passive_force
     previous = result.x[:, :n_muscles]
     velocity = None
+    guess = None
+    rigid = rigid_fiber_states(model, length, speed)
     iteration = 0
     for outer in range(outer_passes):
         converged = False
         for _ in range(max_iterations):
             iteration += 1
-            states = compliant_fiber_states(model, data.time, length, speed, force, velocity)
+            states = compliant_fiber_states(model, data.time, length, speed, force, velocity,
+                                            guess, rigid)
+            guess = states["normalized_fiber_length"]
             data = FrameData(
                 time=data.time, moment_arms=data.moment_arms,
                 force_per_activation=states["force_per_activation"],

@@ -245,14 +245,21 @@ def _solve_daqp(data: FrameData) -> QPResult:
     status = np.empty(n_frames, dtype=object)
     iterations = 0
     dual = None
+    # Every frame's bounds in one go. DAQP reads raw C-contiguous memory, so they are built
+    # C-ordered (np.hstack of a broadcast array is not).
+    hessian_diagonals = 2.0 * data.weights
+    uppers = np.empty((n_frames, n_variables + n_rows))
+    uppers[:, :n_variables] = upper_bounds
+    uppers[:, n_variables:] = b_frames
+    lowers = np.empty((n_frames, n_variables + n_rows))
+    lowers[:, :n_variables] = lower_bounds
+    lowers[:, n_variables:] = b_frames
     started = time.perf_counter()
     for k in range(n_frames):
-        hessian = np.diag(2.0 * data.weights[k])
-        upper = np.concatenate([upper_bounds, b_frames[k]])
-        lower = np.concatenate([lower_bounds, b_frames[k]])
         arguments = {} if dual is None else {"dual_start": dual}
-        solution, _, exitflag, info = daqp.solve(hessian, f, a_frames[k], upper, lower,
-                                                 sense.copy(), **arguments)
+        solution, _, exitflag, info = daqp.solve(np.diag(hessian_diagonals[k]), f,
+                                                 a_frames[k], uppers[k],
+                                                 lowers[k], sense.copy(), **arguments)
         iterations += int(info["iterations"])
         if exitflag >= 1:
             x[k] = solution
