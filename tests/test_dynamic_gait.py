@@ -134,3 +134,26 @@ def test_unknown_problem_is_rejected():
 
     with pytest.raises(DataError, match="unknown problem"):
         build_problem("moco-3d-sprint")
+
+
+def test_compliant_tendon_tracking_converges_with_tendon_equilibrium(tracking):
+    """De Groote 2016 implicit tendon dynamics: tendon forces are states, the fiber-tendon
+    balance a path constraint; the motion stays close to the rigid-tendon one."""
+    gait_rigid, rigid = tracking
+    gait = build_problem("moco-2d-tracking", tendon="compliant")
+    assert "/forceset/soleus_r/normalized_tendon_force" in gait.layout.state_names
+    assert "/forceset/soleus_r/implicitderiv_normalized_tendon_force" in \
+        gait.problem.derivative_controls
+    solution = solve(gait.problem, mesh_intervals=MESH, progress=False)
+    assert solution.success, solution.message
+    outputs = gait_outputs(gait.layout, solution, metabolics=None)
+    assert outputs.tendon_equilibrium_residual.max() < 1e-6
+    assert outputs.skeletal_residual.max() < 1e-5
+    f0 = np.array([m.max_isometric_force for m in gait.layout.model.muscles])
+    tendon_force = solution.states.filter(like="normalized_tendon_force").to_numpy()
+    np.testing.assert_allclose(outputs.muscle_forces.to_numpy(), tendon_force * f0, rtol=1e-12)
+    rigid_angles = gait_outputs(gait_rigid.layout, rigid, metabolics=None).coordinates
+    difference = np.rad2deg(outputs.coordinates - rigid_angles).to_numpy()
+    assert np.sqrt(np.mean(difference**2)) < 5.0
+    with pytest.raises(ValueError, match="compliant tendons"):
+        forward_simulation(gait.layout, solution)

@@ -45,11 +45,17 @@ def coordinate_paths(model: Model, suffix: str) -> list[str]:
 
 @dataclass(frozen=True)
 class GaitLayout:
-    """Where each quantity sits in the state and control vectors."""
+    """Where each quantity sits in the state and control vectors.
+
+    States: q, q̇ (n_coordinates each), activations (n_muscles), and with compliant tendons
+    the normalized tendon forces (n_muscles). Controls: excitations (n_muscles), actuator
+    controls, q̈ (n_coordinates), and with compliant tendons the tendon-force derivatives.
+    """
 
     model: Model
     state_names: tuple[str, ...]
     control_names: tuple[str, ...]
+    tendon: str = "rigid"
 
     @property
     def n_coordinates(self) -> int:
@@ -61,6 +67,11 @@ class GaitLayout:
         """Number of muscles."""
         return self.model.n_muscles
 
+    @property
+    def compliant_tendons(self) -> bool:
+        """Whether tendon forces are states (De Groote 2016 implicit tendon dynamics)."""
+        return self.tendon == "compliant"
+
     def split_states(self, x):
         """q, q̇, activation from a state vector."""
         n, m = self.n_coordinates, self.n_muscles
@@ -68,17 +79,38 @@ class GaitLayout:
 
     def split_controls(self, u):
         """excitation, actuator controls, q̈ from a control vector."""
-        m, k = self.n_muscles, len(self.model.actuators)
-        return u[:m], u[m:m + k], u[m + k:]
+        n, m, k = self.n_coordinates, self.n_muscles, len(self.model.actuators)
+        return u[:m], u[m:m + k], u[m + k:m + k + n]
+
+    def tendon_forces(self, x):
+        """Normalized tendon forces F̃_T (n_muscles,), or (0,) with rigid tendons."""
+        start = 2 * self.n_coordinates + self.n_muscles
+        return x[start:start + (self.n_muscles if self.compliant_tendons else 0)]
+
+    def tendon_force_derivatives(self, u):
+        """dF̃_T/dt (n_muscles,), or (0,) with rigid tendons."""
+        start = self.n_muscles + len(self.model.actuators) + self.n_coordinates
+        return u[start:start + (self.n_muscles if self.compliant_tendons else 0)]
+
+    def node_arguments(self, x, u):
+        """The node function's inputs (q, q̇, q̈, a, e, actuator controls, F̃_T, dF̃_T/dt)."""
+        q, qd, a = self.split_states(x)
+        excitation, control, qdd = self.split_controls(u)
+        return (q, qd, qdd, a, excitation, control, self.tendon_forces(x),
+                self.tendon_force_derivatives(u))
 
 
 def gait_variables(model: Model, coordinate_bounds: dict[str, tuple[float, float]],
-                   speed_bound: float = 50.0, acceleration_bound: float = 1000.0):
+                   speed_bound: float = 50.0, acceleration_bound: float = 1000.0,
+                   tendon: str = "rigid"):
     """States and controls of a gait problem with Moco's default bounds.
 
     Coordinates: ``coordinate_bounds`` (rad or m) or the coordinate range; speeds ±50;
     activations and excitations in [min_control, max_control] of each muscle; actuator controls
-    in their control bounds; accelerations ±``acceleration_bound``.
+    in their control bounds; accelerations ±``acceleration_bound``. With
+    ``tendon="compliant"``, normalized tendon forces in [0, 5] and their derivatives in
+    [-50, 50] 1/s (Moco's DeGrooteFregly2016Muscle bounds, ``/forceset/<muscle>/
+    normalized_tendon_force`` and ``.../implicitderiv_normalized_tendon_force``).
     """
     states, controls = [], []
     values = coordinate_paths(model, "value")
@@ -92,6 +124,9 @@ def gait_variables(model: Model, coordinate_bounds: dict[str, tuple[float, float
     for muscle in model.muscles:
         states.append(Variable(f"/forceset/{muscle.name}/activation", muscle.min_control,
                                muscle.max_control))
+    if tendon == "compliant":
+        for muscle in model.muscles:
+            states.append(Variable(f"/forceset/{muscle.name}/normalized_tendon_force", 0.0, 5.0))
     for muscle in model.muscles:
         controls.append(Variable(f"/forceset/{muscle.name}", muscle.min_control,
                                  muscle.max_control))
@@ -102,7 +137,13 @@ def gait_variables(model: Model, coordinate_bounds: dict[str, tuple[float, float
                                  scale=bound if math.isfinite(bound) and bound > 0 else 1.0))
     for path in coordinate_paths(model, "acceleration"):
         controls.append(Variable(path, -acceleration_bound, acceleration_bound, scale=50.0))
-    layout = GaitLayout(model, tuple(v.name for v in states), tuple(v.name for v in controls))
+    if tendon == "compliant":
+        for muscle in model.muscles:
+            controls.append(Variable(
+                f"/forceset/{muscle.name}/implicitderiv_normalized_tendon_force", -50.0, 50.0,
+                scale=10.0))
+    layout = GaitLayout(model, tuple(v.name for v in states), tuple(v.name for v in controls),
+                        tendon)
     return states, controls, layout
 
 
@@ -116,8 +157,9 @@ def _symbols(layout: GaitLayout):
 
 
 def gait_dynamics(layout: GaitLayout, activation: str = "de_groote") -> casadi.Function:
-    """ẋ = [q̇, q̈ (a control), ȧ(excitation, activation)] with De Groote's smooth activation
-    dynamics (the muscles' time constants) or A&P 2001 Eq. 2 (``"anderson_pandy"``)."""
+    """ẋ = [q̇, q̈ (a control), ȧ(excitation, activation), dF̃_T/dt (a control, compliant
+    tendons)] with De Groote's smooth activation dynamics (the muscles' time constants) or
+    A&P 2001 Eq. 2 (``"anderson_pandy"``)."""
     model = layout.model
     x, u, p, t = _symbols(layout)
     q, qd, a = layout.split_states(x)
@@ -131,18 +173,17 @@ def gait_dynamics(layout: GaitLayout, activation: str = "de_groote") -> casadi.F
     else:
         rate = activation_dynamics_function(model.n_muscles, activation)
     adot = rate(excitation, a) if model.muscles else SX(0, 1)
-    return casadi.Function("gait_dynamics", [x, u, p, t], [casadi.vertcat(qd, qdd, adot)])
+    return casadi.Function("gait_dynamics", [x, u, p, t],
+                           [casadi.vertcat(qd, qdd, adot, layout.tendon_force_derivatives(u))])
 
 
 def node_outputs(layout: GaitLayout, metabolics: str | None = "bhargava2004"):
     """The node function evaluated on (x, u): a dict of SX of x, u and the symbols."""
     model = layout.model
     x, u, p, t = _symbols(layout)
-    q, qd, a = layout.split_states(x)
-    excitation, control, qdd = layout.split_controls(u)
-    function, node_layout = node_function(model, metabolics=metabolics)
+    function, node_layout = node_function(model, metabolics=metabolics, tendon=layout.tendon)
     names = function.name_out()
-    values = function(q, qd, qdd, a, excitation, control)
+    values = function(*layout.node_arguments(x, u))
     return dict(zip(names, values, strict=True)), (x, u, p, t), node_layout
 
 
@@ -171,6 +212,17 @@ def ligament_penalty_goal(layout: GaitLayout, ligaments: casadi.Function,
     return IntegralGoal("ligament_penalty",
                         casadi.Function("ligament_penalty", [x, u, p, t],
                                         [casadi.sumsqr(ligament)]), weight)
+
+
+def tendon_equilibrium(layout: GaitLayout) -> PathConstraint:
+    """De Groote 2016's implicit fiber-tendon equilibrium, (a f_L f_V + f_PE + β ṽ) cos α −
+    F̃_T = 0 for every muscle at every node (compliant tendons)."""
+    outputs, (x, u, p, t), _ = node_outputs(layout, metabolics=None)
+    labels = [f"equilibrium {m}" for m in layout.model.muscle_names]
+    return PathConstraint("tendon_equilibrium",
+                          casadi.Function("tendon_equilibrium", [x, u, p, t],
+                                          [outputs["equilibrium_residual"]]),
+                          0.0, 0.0, labels=labels)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -287,16 +339,52 @@ def centre_of_mass_displacement(layout: GaitLayout) -> EndpointFunction:
                             casadi.Function("displacement", [x0, xf, p, t0, tf], [distance]))
 
 
+def displacement_parameter(layout: GaitLayout, index: int = 0, name: str = "displacement"
+                           ) -> tuple[Variable, EndpointConstraint, EndpointFunction]:
+    """The centre-of-mass displacement as a static parameter of the problem.
+
+    Returns the parameter (m, bounds [1 mm, 10 m]), the endpoint constraint
+    p[index] = |r_com(tf) − r_com(t0)| tying it to the motion, and an endpoint function reading
+    it, to ``divide_by``. ∫ f dt / p is the same goal as ∫ f dt / |Δr_com| on every feasible
+    point, but its Hessian couples the integrand's node variables with one parameter instead
+    of with every coordinate at both endpoints: on moco-2d-metabolics (50 intervals) 56 000
+    instead of 169 000 Lagrangian-Hessian nonzeros.
+    """
+    displacement = centre_of_mass_displacement(layout).function
+    n_x, n_u = len(layout.state_names), len(layout.control_names)
+    x0, xf = SX.sym("x0", n_x), SX.sym("xf", n_x)
+    u0, uf = SX.sym("u0", n_u), SX.sym("uf", n_u)
+    p, t0, tf = SX.sym("p", index + 1), SX.sym("t0"), SX.sym("tf")
+    constraint = EndpointConstraint(
+        f"{name}_definition",
+        casadi.Function(f"{name}_definition", [x0, xf, u0, uf, p, t0, tf],
+                        [p[index] - displacement(x0, xf, p, t0, tf)]),
+        0.0, 0.0, labels=[f"{name} = |r_com(tf) - r_com(t0)|"])
+    reader = EndpointFunction(name, casadi.Function(name, [x0, xf, p, t0, tf], [p[index]]))
+    return Variable(name, 1e-3, 10.0), constraint, reader
+
+
+def displacement_of(layout: GaitLayout, guess) -> float:
+    """|r_com(tf) − r_com(t0)| (m) of a guess's first and last coordinate rows."""
+    com = centre_of_mass_function(layout.model)
+    names = layout.state_names[:layout.n_coordinates]
+    column = {name: k for k, name in enumerate(guess.state_names or layout.state_names)}
+    first = [guess.states[0, column[name]] for name in names]
+    last = [guess.states[-1, column[name]] for name in names]
+    return float(np.linalg.norm(np.asarray(com(last) - com(first)).ravel()))
+
+
 def metabolic_goal(layout: GaitLayout, weight: float, kind: str = "bhargava2004",
-                   divide_by_displacement: bool = True,
+                   divide_by: EndpointFunction | None = None,
                    divide_by_mass: bool = True) -> IntegralGoal:
-    """MocoOutputGoal on the total metabolic rate: ∫ Ė dt (/ displacement) (/ mass)."""
+    """MocoOutputGoal on the total metabolic rate: ∫ Ė dt (/ ``divide_by``, e.g. the
+    displacement) (/ mass)."""
     outputs, (x, u, p, t), _ = node_outputs(layout, metabolics=kind)
     rate = outputs["metabolic_rate"]
     if divide_by_mass:
         rate = rate / layout.model.total_mass
     return IntegralGoal("met", casadi.Function("metabolic_rate", [x, u, p, t], [rate]), weight,
-                        centre_of_mass_displacement(layout) if divide_by_displacement else None)
+                        divide_by)
 
 
 def average_speed_constraint(layout: GaitLayout, speed: float) -> EndpointConstraint:

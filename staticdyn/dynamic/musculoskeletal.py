@@ -1,8 +1,11 @@
 """The musculoskeletal model at one collocation node, as one CasADi function.
 
 Implicit skeletal dynamics (q̈ is a control, the inverse-dynamics residual a path constraint),
-muscle forces from activations with a rigid tendon (the fiber state follows from the path) or,
-later, a compliant tendon, smooth foot-ground contact, coordinate actuators and metabolic rate.
+muscle forces from activations with a rigid tendon (the fiber state follows from the path) or a
+compliant tendon in De Groote et al. (2016)'s implicit form (normalized tendon force a state, its
+derivative a control, the fiber-tendon equilibrium a path constraint, as Moco's
+DeGrooteFregly2016Muscle with ``tendon_compliance_dynamics_mode`` "implicit"), smooth
+foot-ground contact, coordinate actuators and metabolic rate.
 Built once per model and option set, then ``map``-ped over the mesh by the transcription.
 """
 
@@ -34,12 +37,59 @@ class NodeLayout:
     contact_bodies: tuple[str, ...]
 
 
+TENDONS = ("rigid", "compliant")
+
+
+def compliant_fiber_state(parameters, muscle_tendon_length, lengthening_speed,
+                          tendon_force, tendon_force_derivative):
+    """Fiber state of a DeGrooteFregly2016 muscle from its normalized tendon force state.
+
+    De Groote et al. 2016 (implicit tendon dynamics), as Moco's ``DeGrooteFregly2016Muscle``
+    (``calcMuscleLengthInfoHelper``/``calcFiberVelocityInfoHelper`` with
+    ``tendon_compliance_dynamics_mode`` "implicit"): l̃_T = f_T⁻¹(F̃_T); the fiber projection
+    along the tendon l_M cos α = l_MT − l_T with constant fiber width w = l_opt sin α_opt;
+    v_T = l_s dF̃_T/dt / (df_T/dl̃_T) and v_M = (v_MT − v_T) cos α.
+
+    Parameters
+    ----------
+    parameters : DeGrooteFregly2016MuscleParameters.
+    muscle_tendon_length, lengthening_speed : path length (m) and its rate (m/s).
+    tendon_force, tendon_force_derivative : F̃_T (normalized by F0) and dF̃_T/dt (1/s).
+
+    Returns
+    -------
+    normalized fiber length l̃_M, normalized fiber velocity ṽ_M (by v_max l_opt), cos α.
+    """
+    impl = muscle_model(parameters)
+    if not hasattr(impl, "normalized_tendon_length"):
+        raise ValueError(f"compliant tendons in the dynamic problem need "
+                         f"DeGrooteFregly2016Muscle, not {impl.opensim_class_name} "
+                         f"({parameters.name})")
+    slack = parameters.tendon_slack_length
+    tendon_length = impl.normalized_tendon_length(parameters, tendon_force) * slack
+    width = parameters.optimal_fiber_length * np.sin(parameters.pennation_angle_at_optimal)
+    along_tendon = muscle_tendon_length - tendon_length
+    fiber_length = casadi.sqrt(along_tendon**2 + width**2)
+    cos_alpha = along_tendon / fiber_length
+    # df_T/dl̃_T = c1 kT exp(kT (l̃_T − c2)) = kT (F̃_T + c3)
+    stiffness = impl.tendon_stiffness_parameter(parameters) * (tendon_force + impl.TENDON_C3)
+    tendon_velocity = slack * tendon_force_derivative / stiffness
+    fiber_velocity = (lengthening_speed - tendon_velocity) * cos_alpha
+    return (fiber_length / parameters.optimal_fiber_length,
+            fiber_velocity / (parameters.max_contraction_velocity
+                              * parameters.optimal_fiber_length),
+            cos_alpha)
+
+
 def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
-                  path_smoothing: float | None = None) -> tuple[casadi.Function, NodeLayout]:
-    """``casadi.Function`` of one node (rigid tendons).
+                  path_smoothing: float | None = None,
+                  tendon: str = "rigid") -> tuple[casadi.Function, NodeLayout]:
+    """``casadi.Function`` of one node.
 
     Inputs: ``q``, ``qd``, ``qdd`` (n_coordinates,), ``activation``, ``excitation``
-    (n_muscles,), ``actuator_control`` (n_actuators,).
+    (n_muscles,), ``actuator_control`` (n_actuators,), ``normalized_tendon_force`` and
+    ``normalized_tendon_force_derivative`` (n_muscles,) with compliant tendons, (0,) with
+    rigid ones.
 
     Outputs: ``residual`` (n_coordinates,) N m or N: ID(q, q̇, q̈; gravity, contact) − muscle
     moments − actuator forces, zero on a dynamically consistent motion; ``muscle_force``
@@ -47,28 +97,44 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
     ``contact_force`` (3 k,) N on the sphere bodies in ground; ``metabolic_rate`` (1,) W
     (basal included; 0 without metabolics); ``muscle_metabolic_rates`` (n_muscles,) W;
     ``muscle_tendon_length`` (n_muscles,) m; ``normalized_fiber_length``,
-    ``normalized_fiber_velocity`` (n_muscles,).
+    ``normalized_fiber_velocity`` (n_muscles,); ``equilibrium_residual`` (n_muscles,) or (0,):
+    (a f_L f_V + f_PE + β ṽ) cos α − F̃_T, the fiber-tendon force balance in units of F0
+    (De Groote 2016), zero on a consistent compliant-tendon state.
+
+    ``tendon``: ``"rigid"`` or ``"compliant"`` (for every muscle, whatever the model's
+    ``ignore_tendon_compliance``).
     """
-    key = f"gait_node:{metabolics}:{path_smoothing}"
+    if tendon not in TENDONS:
+        raise ValueError(f"tendon must be one of {TENDONS}, not {tendon!r}")
+    key = f"gait_node:{metabolics}:{path_smoothing}:{tendon}"
 
     def build():
         s = symbolic(model)
         n, m = model.n_coordinates, model.n_muscles
+        compliant = tendon == "compliant"
+        m_c = m if compliant else 0
         activation = SX.sym("activation", m)
         excitation = SX.sym("excitation", m)
         control = SX.sym("actuator_control", len(model.actuators))
+        tendon_force = SX.sym("normalized_tendon_force", m_c)
+        tendon_force_derivative = SX.sym("normalized_tendon_force_derivative", m_c)
         lengths = casadi.vertcat(*[muscle_tendon_length_expression(model, muscle,
                                                                    path_smoothing)
                                    for muscle in model.muscles]) if m else SX(0, 1)
         jacobian = casadi.jacobian(lengths, s.q)
         speeds = casadi.mtimes(jacobian, s.qd)
         forces, fiber_lengths, fiber_velocities = [], [], []
-        active_forces, passive_forces, active_multipliers = [], [], []
+        active_forces, passive_forces, active_multipliers, equilibrium = [], [], [], []
         for i, muscle in enumerate(model.muscles):
             parameters = parameters_from_opensim(muscle.kind, muscle.parameters)
             impl = muscle_model(parameters)
-            lm, vm, cos_alpha = impl.rigid_tendon_fiber_state(parameters, lengths[i],
-                                                              speeds[i])
+            if compliant:
+                lm, vm, cos_alpha = compliant_fiber_state(
+                    parameters, lengths[i], speeds[i], tendon_force[i],
+                    tendon_force_derivative[i])
+            else:
+                lm, vm, cos_alpha = impl.rigid_tendon_fiber_state(parameters, lengths[i],
+                                                                  speeds[i])
             f0 = parameters.max_isometric_force
             fl = impl.active_force_length_multiplier(parameters, lm)
             fv = impl.force_velocity_multiplier(parameters, vm, activation[i])
@@ -76,8 +142,14 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
                 impl._damping(parameters) * vm
             active_forces.append(f0 * activation[i] * fl * fv)
             passive_forces.append(f0 * passive)
-            forces.append(impl.muscle_tendon_force(parameters, activation[i], lengths[i],
-                                                   speeds[i]))
+            if compliant:
+                forces.append(f0 * tendon_force[i])
+                # De Groote 2016 Eq. 1 (implicit): fiber force along the tendon = tendon force
+                equilibrium.append((activation[i] * fl * fv + passive) * cos_alpha
+                                   - tendon_force[i])
+            else:
+                forces.append(impl.muscle_tendon_force(parameters, activation[i], lengths[i],
+                                                       speeds[i]))
             fiber_lengths.append(lm)
             fiber_velocities.append(vm)
             active_multipliers.append(fl)
@@ -111,14 +183,17 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
             total, per_muscle = SX(0), SX.zeros(m)
         function = casadi.Function(
             "musculoskeletal_node",
-            [s.q, s.qd, s.qdd, activation, excitation, control],
+            [s.q, s.qd, s.qdd, activation, excitation, control, tendon_force,
+             tendon_force_derivative],
             [residual, force, muscle_moments, contact_force, total, per_muscle, lengths,
              casadi.vertcat(*fiber_lengths) if m else SX(0, 1),
-             casadi.vertcat(*fiber_velocities) if m else SX(0, 1)],
-            ["q", "qd", "qdd", "activation", "excitation", "actuator_control"],
+             casadi.vertcat(*fiber_velocities) if m else SX(0, 1),
+             casadi.vertcat(*equilibrium) if equilibrium else SX(0, 1)],
+            ["q", "qd", "qdd", "activation", "excitation", "actuator_control",
+             "normalized_tendon_force", "normalized_tendon_force_derivative"],
             ["residual", "muscle_force", "muscle_moments", "contact_force", "metabolic_rate",
              "muscle_metabolic_rates", "muscle_tendon_length", "normalized_fiber_length",
-             "normalized_fiber_velocity"])
+             "normalized_fiber_velocity", "equilibrium_residual"])
         layout = NodeLayout(model.coordinate_names, model.muscle_names,
                             tuple(a.name for a in model.actuators),
                             tuple(c.name for c in model.contact_forces), tuple(bodies))

@@ -31,6 +31,10 @@ class GaitOutputs:
     contact_forces : DataFrame N, ``<contact>_fx|fy|fz`` in ground, on the foot.
     metabolic_rate : Series W (whole body, basal included).
     skeletal_residual : Series, max |ID residual| per node (N m or N).
+    normalized_fiber_lengths, normalized_fiber_velocities : DataFrames, muscle-name columns
+        (l_M/l_opt; v_M/(v_max l_opt)).
+    tendon_equilibrium_residual : Series, max |fiber-tendon force balance| per node (units of
+        F0; 0 with rigid tendons).
     """
 
     coordinates: pd.DataFrame
@@ -44,6 +48,9 @@ class GaitOutputs:
     contact_forces: pd.DataFrame
     metabolic_rate: pd.Series
     skeletal_residual: pd.Series
+    normalized_fiber_lengths: pd.DataFrame
+    normalized_fiber_velocities: pd.DataFrame
+    tendon_equilibrium_residual: pd.Series
 
     def to_sto(self, directory: str | Path) -> dict[str, Path]:
         """Write ``muscle_forces.sto``, ``muscle_moments.sto``, ``contact_forces.sto``,
@@ -69,16 +76,13 @@ def gait_outputs(layout: GaitLayout, solution: DynamicSolution,
                  metabolics: str | None = "bhargava2004") -> GaitOutputs:
     """Evaluate the model along ``solution`` (every grid node)."""
     model = layout.model
-    n, m = model.n_coordinates, model.n_muscles
     x = solution.states[list(layout.state_names)].to_numpy()
     u = solution.controls[list(layout.control_names)].to_numpy()
-    q, qd, a = x[:, :n], x[:, n:2 * n], x[:, 2 * n:2 * n + m]
-    excitation = u[:, :m]
-    control = u[:, m:m + len(model.actuators)]
-    qdd = u[:, m + len(model.actuators):]
-    function, node_layout = node_function(model, metabolics=metabolics)
-    (residual, force, moments, contact, rate, _, _, _, _) = evaluate_frames(
-        function, q, qd, qdd, a, excitation, control)
+    arguments = [a_.T for a_ in layout.node_arguments(x.T, u.T)]
+    q, qd, qdd, a, excitation, control = arguments[:6]
+    function, node_layout = node_function(model, metabolics=metabolics, tendon=layout.tendon)
+    (residual, force, moments, contact, rate, _, _, fiber_length, fiber_velocity,
+     equilibrium) = evaluate_frames(function, *arguments)
     index = pd.Index(solution.time, name="time")
     coordinates = list(model.coordinate_names)
     muscles = list(model.muscle_names)
@@ -99,6 +103,11 @@ def gait_outputs(layout: GaitLayout, solution: DynamicSolution,
         metabolic_rate=pd.Series(rate[:, 0], index=index, name="metabolic_rate"),
         skeletal_residual=pd.Series(np.abs(residual).max(axis=1), index=index,
                                     name="skeletal_residual"),
+        normalized_fiber_lengths=pd.DataFrame(fiber_length, columns=muscles, index=index),
+        normalized_fiber_velocities=pd.DataFrame(fiber_velocity, columns=muscles, index=index),
+        tendon_equilibrium_residual=pd.Series(
+            np.abs(equilibrium).max(axis=1) if equilibrium.size else np.zeros(len(index)),
+            index=index, name="tendon_equilibrium_residual"),
     )
 
 
@@ -142,28 +151,33 @@ def forward_simulation(layout: GaitLayout, solution: DynamicSolution, *, method:
     actuator controls (linearly interpolated between nodes) with a stiff SciPy solver.
 
     Returns the coordinates (rad/m) at the solution's node times, coordinate-name columns.
+    Rigid tendons only (with compliant tendons the tendon-force derivative is not a given
+    input but follows from the fiber-tendon equilibrium, a differential-algebraic system).
     """
+    if layout.compliant_tendons:
+        raise ValueError("forward_simulation: the solution has compliant tendons; forward "
+                         "simulation supports rigid-tendon solutions only")
     import casadi
     from scipy.integrate import solve_ivp
 
-    from staticdyn.dynamic.gait import gait_dynamics
-    from staticdyn.model.multibody import mass_matrix_function, symbolic
-
     model = layout.model
+    problem = solution.problem
     n, m, k = model.n_coordinates, model.n_muscles, len(model.actuators)
-    node, _ = node_function(model, metabolics=None)
-    s = symbolic(model)
-    activation = casadi.SX.sym("a", m)
-    excitation = casadi.SX.sym("e", m)
-    control = casadi.SX.sym("c", k)
-    residual_at_rest = node(s.q, s.qd, casadi.SX.zeros(n), activation, excitation, control)[0]
-    mass = mass_matrix_function(model)(s.q)
-    # ID(q, q̇, q̈) − τ = M q̈ + residual(q̈ = 0): explicit accelerations
-    qdd = casadi.solve(mass, -residual_at_rest)
-    dynamics = gait_dynamics(layout)
-    x = casadi.vertcat(s.q, s.qd, activation)
+    skeletal = {c.name: c for c in problem.path_constraints}.get("skeletal_dynamics")
+    if skeletal is None:
+        raise ValueError(f"forward_simulation: problem {problem.name!r} has no "
+                         "skeletal_dynamics path constraint")
+    x = casadi.SX.sym("x", problem.n_states)
+    excitation, control = casadi.SX.sym("e", m), casadi.SX.sym("c", k)
+    qdd = casadi.SX.sym("qdd", n)
     u = casadi.vertcat(excitation, control, qdd)
-    xdot = dynamics(x, u, casadi.SX(0, 1), 0)
+    # The problem's ID residual (ligaments included) is M(q) q̈ + r(q, q̇, q̈ = 0): solve it for
+    # the explicit accelerations, then the problem's own state derivative (activation dynamics).
+    residual = skeletal.function(x, u, casadi.SX(0, 1), 0)
+    mass = casadi.jacobian(residual, qdd)
+    at_rest = casadi.substitute(residual, qdd, casadi.SX.zeros(n))
+    explicit = casadi.solve(mass, -at_rest)
+    xdot = problem.dynamics(x, casadi.vertcat(excitation, control, explicit), casadi.SX(0, 1), 0)
     rhs = casadi.Function("forward_dynamics", [x, excitation, control], [xdot])
     time = solution.time
     controls = solution.controls[list(layout.control_names)].to_numpy()

@@ -25,15 +25,17 @@ import numpy as np
 from staticdyn.dynamic.gait import (
     GaitLayout,
     average_speed_constraint,
-    centre_of_mass_displacement,
     contact_tracking_goal,
     control_effort_goal,
+    displacement_of,
+    displacement_parameter,
     gait_dynamics,
     gait_variables,
     half_cycle_symmetry,
     metabolic_goal,
     skeletal_residual,
     state_tracking_goal,
+    tendon_equilibrium,
     tracked_state_reference,
 )
 from staticdyn.dynamic.problem import Guess, OptimalControlProblem
@@ -89,24 +91,71 @@ def _guess(layout: GaitLayout, time: np.ndarray, values: np.ndarray, speeds: np.
     states = np.hstack([values, speeds, np.full((time.size, m), 0.505)])
     controls = np.hstack([np.full((time.size, m), 0.505),
                           np.zeros((time.size, len(model.actuators))), accelerations])
-    return Guess(time, states, controls, state_names=layout.state_names,
-                 control_names=layout.control_names)
+    return Guess(time, states, controls, state_names=layout.state_names[:states.shape[1]],
+                 control_names=layout.control_names[:controls.shape[1]])
+
+
+def with_tendon_force_guess(layout: GaitLayout, guess: Guess) -> Guess:
+    """``guess`` with normalized tendon forces and their derivatives added where it lacks them
+    (compliant tendons): the rigid-tendon muscle forces along the guess's q, q̇, a divided by
+    F0 (clipped to [0, 5]), and their time derivative (finite differences)."""
+    if not layout.compliant_tendons:
+        return guess
+    model = layout.model
+    names = layout.state_names
+    tendon_names = [f"/forceset/{m}/normalized_tendon_force" for m in model.muscle_names]
+    if guess.state_names is not None and all(n_ in guess.state_names for n_ in tendon_names):
+        return guess
+    from staticdyn.dynamic.musculoskeletal import node_function
+    from staticdyn.model.multibody import evaluate_frames
+
+    state_names = guess.state_names or names[:guess.states.shape[1]]
+    column = {name: k for k, name in enumerate(state_names)}
+    n, m = model.n_coordinates, model.n_muscles
+
+    def states_of(prefix_names):
+        return np.column_stack([guess.states[:, column[name]] if name in column
+                                else np.full(guess.time.size, 0.1) for name in prefix_names])
+
+    q, qd, a = (states_of(names[:n]), states_of(names[n:2 * n]),
+                states_of(names[2 * n:2 * n + m]))
+    rigid, _ = node_function(model, metabolics=None, tendon="rigid")
+    controls0 = np.zeros((guess.time.size, len(model.actuators)))
+    force = evaluate_frames(rigid, q, qd, np.zeros_like(q), a, a, controls0,
+                            np.zeros((guess.time.size, 0)), np.zeros((guess.time.size, 0)))[1]
+    f0 = np.array([mu.max_isometric_force for mu in model.muscles])
+    tendon_force = np.clip(force / f0, 0.0, 5.0)
+    derivative = np.clip(np.gradient(tendon_force, guess.time, axis=0), -50.0, 50.0)
+    derivative_names = [f"/forceset/{m_}/implicitderiv_normalized_tendon_force"
+                        for m_ in model.muscle_names]
+    control_names = guess.control_names or layout.control_names[:guess.controls.shape[1]]
+    return Guess(guess.time, np.hstack([guess.states, tendon_force]),
+                 np.hstack([guess.controls, derivative]), guess.parameters,
+                 tuple(state_names) + tuple(tendon_names),
+                 tuple(control_names) + tuple(derivative_names), guess.parameter_names)
 
 
 def build_problem(name: str, *, guess_solution=None,
-                  metabolics: str = "anderson1999") -> GaitProblem:
+                  metabolics: str = "anderson1999", tendon: str | None = None) -> GaitProblem:
     """One of :data:`PROBLEMS`, as data ready for :func:`staticdyn.dynamic.solve`.
 
     Parameters
     ----------
     name : problem name.
-    guess_solution : for ``moco-2d-predictive``, the tracking solution to start from (a
-        DynamicSolution); by default the tracked reference.
+    guess_solution : for ``moco-2d-predictive`` and ``ap2001-2d``, the solution to start from
+        (a DynamicSolution); by default the tracked reference.
+    metabolics : for ``ap2001-2d``, the metabolic model.
+    tendon : ``"rigid"`` or ``"compliant"``; default: rigid for Moco's problems (as Moco's
+        examples run the model), compliant for ``ap2001-2d`` (as A&P 2001).
     """
     if name not in PROBLEMS:
         raise DataError(f"unknown problem {name!r}; available: {', '.join(PROBLEMS)}")
+    if name == "ap2001-2d":
+        return anderson_pandy_problem(metabolics=metabolics, guess_solution=guess_solution,
+                                      tendon=tendon or "compliant")
+    tendon = tendon or "rigid"
     model = load_model("moco_2d_gait")
-    states, controls, layout = gait_variables(model, moco_bounds())
+    states, controls, layout = gait_variables(model, moco_bounds(), tendon=tendon)
     trial, reference_time, values, speeds, spline = _reference(model)
     final_time = float(reference_time[-1])  # 0.47008934 s: the filtered table's end (Moco)
     dynamics = gait_dynamics(layout, "de_groote")
@@ -115,7 +164,11 @@ def build_problem(name: str, *, guess_solution=None,
         layout, states, controls, control_names=[f"/forceset/{a.name}" for a in model.actuators],
         free_states=["/jointset/groundPelvis/pelvis_tx/value"])
     guess = _guess(layout, reference_time, values, speeds, spline)
-    derivative_controls = tuple(c for c in layout.control_names if c.endswith("/acceleration"))
+    derivative_controls = _derivative_controls(layout)
+    parameter, definition, displacement = displacement_parameter(layout)
+    parameters = []
+    path_constraints = (residual, tendon_equilibrium(layout)) if layout.compliant_tendons \
+        else (residual,)
     if name == "moco-2d-tracking":
         grf = {group: (trial.external_loads.time, trial.external_loads.force(group))
                for group in CONTACT_GROUPS}
@@ -127,32 +180,56 @@ def build_problem(name: str, *, guess_solution=None,
     elif name == "moco-2d-metabolics":
         goals = (state_tracking_goal(layout, reference_time, spline, 30.0, final_time),
                  control_effort_goal(layout, 0.1),
-                 metabolic_goal(layout, 0.1, "bhargava2004"))
-        constraints, time_bounds = (symmetry,), final_time
+                 metabolic_goal(layout, 0.1, "bhargava2004", divide_by=displacement))
+        constraints, time_bounds = (symmetry, definition), final_time
+        parameters = [parameter]
         description = ("Moco example2DWalkingMetabolics (state 30, effort 0.1, metabolic cost "
                        "of transport 0.1, Bhargava 2004 smoothed)")
-    elif name == "ap2001-2d":
-        return anderson_pandy_problem(metabolics=metabolics, guess_solution=guess_solution)
     else:
-        goals = (control_effort_goal(layout, 10.0, exponent=3,
-                                     divide_by=centre_of_mass_displacement(layout)),)
-        constraints = (symmetry, average_speed_constraint(layout, 1.2))
+        goals = (control_effort_goal(layout, 10.0, exponent=3, divide_by=displacement),)
+        constraints = (symmetry, average_speed_constraint(layout, 1.2), definition)
+        parameters = [parameter]
         time_bounds = (0.4, 0.6)
         if guess_solution is not None:
             guess = guess_solution.to_guess()
         description = ("Moco example2DWalking prediction (1.2 m/s, effort³ per distance, "
                        "weight 10, free final time)")
+    if layout.compliant_tendons:
+        description += ", compliant tendons"
+    guess = with_tendon_force_guess(layout, guess)
+    if parameters:
+        guess = _with_parameters(guess, {parameter.name: displacement_of(layout, guess)})
     problem = OptimalControlProblem(
-        name=name, states=states, controls=controls, parameters=[], dynamics=dynamics,
-        path_constraints=(residual,), goals=goals, endpoint_constraints=constraints,
-        initial_time=0.0, final_time=time_bounds, guess=guess,
+        name=name, states=states, controls=controls, parameters=parameters, dynamics=dynamics,
+        path_constraints=path_constraints, goals=goals, endpoint_constraints=constraints,
+        initial_time=0.0, final_time=time_bounds,
+        guess=guess,
         derivative_controls=derivative_controls)
     return GaitProblem(name, problem, layout, description)
 
 
+def _with_parameters(guess: Guess, values: dict[str, float]) -> Guess:
+    """``guess`` with these parameter values where it has none by those names."""
+    names = list(guess.parameter_names or ())
+    given = list(guess.parameters) if guess.parameters is not None and names else []
+    for name, value in values.items():
+        if name not in names:
+            names.append(name)
+            given.append(value)
+    return Guess(guess.time, guess.states, guess.controls, np.array(given, dtype=float),
+                 guess.state_names, guess.control_names, tuple(names))
+
+
+def _derivative_controls(layout: GaitLayout) -> tuple[str, ...]:
+    """Controls that are state derivatives (q̈, dF̃_T/dt): not interpolated at midpoints."""
+    return tuple(c for c in layout.control_names
+                 if c.endswith("/acceleration") or "/implicitderiv_" in c)
+
+
 def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=None,
                            effort_regularization: float = 1e-2,
-                           acceleration_regularization: float = 1e-5) -> GaitProblem:
+                           acceleration_regularization: float = 1e-5,
+                           tendon: str = "compliant") -> GaitProblem:
     """Anderson & Pandy (2001)'s dynamic problem on the planar ``moco_2d_gait`` model.
 
     A predictive, symmetric half gait cycle minimising metabolic energy per distance travelled
@@ -169,8 +246,9 @@ def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=N
     constraints left IPOPT without a feasible point (measured: 1000 iterations, symmetry
     violated by 5e-3 rad), so the initial states are free and the average speed is held at
     the reference's (the displacement of the centre of mass over the half cycle); rigid
-    tendons (the model's DeGrooteFregly2016 muscles as Moco's
-    example runs them; A&P's tendons were compliant); a small effort regularization
+    tendons are compliant as A&P's (De Groote 2016's implicit formulation on the model's
+    DeGrooteFregly2016 muscles; ``tendon="rigid"`` as Moco's examples run them); a small
+    effort regularization
     ``effort_regularization · ∫ Σ u² dt`` on excitations and the lumbar actuator (the planar
     model's lumbar joint has an ideal actuator, not muscles, and would otherwise be free) and
     ``acceleration_regularization · ∫ Σ q̈² dt`` on the implicit accelerations (without them
@@ -184,7 +262,7 @@ def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=N
     from staticdyn.model.passive import LIGAMENT_PENALTY_WEIGHT, ligament_torques_function
 
     model = load_model("moco_2d_gait")
-    states, controls, layout = gait_variables(model, moco_bounds())
+    states, controls, layout = gait_variables(model, moco_bounds(), tendon=tendon)
     trial, reference_time, values, speeds, spline = _reference(model)
     final_time = float(reference_time[-1])
     ligaments, _ = ligament_torques_function(model, axes=("hip_flexion", "knee_angle",
@@ -197,25 +275,31 @@ def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=N
                   / (reference_time[-1] - reference_time[0]))
     symmetry = half_cycle_symmetry(
         layout, states, controls,
-        control_names=[c for c in layout.control_names if not c.endswith("/acceleration")],
+        control_names=[c for c in layout.control_names
+                       if c not in _derivative_controls(layout)],
         free_states=[pelvis_tx])
-    goals = (metabolic_goal(layout, 1.0, metabolics, divide_by_displacement=True,
+    parameter, definition, displacement = displacement_parameter(layout)
+    goals = (metabolic_goal(layout, 1.0, metabolics, divide_by=displacement,
                             divide_by_mass=True),
              ligament_penalty_goal(layout, ligaments, LIGAMENT_PENALTY_WEIGHT),
              control_effort_goal(layout, effort_regularization),
              acceleration_regularization_goal(layout, acceleration_regularization))
     guess = (guess_solution.to_guess() if guess_solution is not None
              else _guess(layout, reference_time, values, speeds, spline))
+    guess = with_tendon_force_guess(layout, guess)
+    guess = _with_parameters(guess, {"displacement": displacement_of(layout, guess)})
+    path_constraints = (skeletal_residual(layout, ligaments=ligaments),)
+    if layout.compliant_tendons:
+        path_constraints += (tendon_equilibrium(layout),)
     problem = OptimalControlProblem(
-        name="ap2001-2d", states=states, controls=controls, parameters=[],
+        name="ap2001-2d", states=states, controls=controls, parameters=[parameter],
         dynamics=gait_dynamics(layout, "anderson_pandy"),
-        path_constraints=(skeletal_residual(layout, ligaments=ligaments),), goals=goals,
-        endpoint_constraints=(symmetry, average_speed_constraint(layout, speed)),
+        path_constraints=path_constraints, goals=goals,
+        endpoint_constraints=(symmetry, average_speed_constraint(layout, speed), definition),
         initial_time=0.0, final_time=final_time,
         guess=guess,
-        derivative_controls=tuple(c for c in layout.control_names
-                                  if c.endswith("/acceleration")))
+        derivative_controls=_derivative_controls(layout))
     description = (f"Anderson & Pandy 2001 protocol on moco_2d_gait: metabolic energy per "
                    f"distance ({metabolics}) + ligament penalty, Eq. 2 activation dynamics, "
-                   "symmetric half cycle at the reference average speed")
+                   f"symmetric half cycle at the reference average speed, {tendon} tendons")
     return GaitProblem("ap2001-2d", problem, layout, description)
