@@ -110,7 +110,6 @@ def main() -> None:
     args = parser.parse_args()
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from staticdyn.dynamic import solve
     from staticdyn.dynamic.problems import build_problem
 
     workdir = Path(tempfile.mkdtemp(prefix="dynamic_vs_moco_"))
@@ -128,7 +127,7 @@ def main() -> None:
             moco["rerun"] = True
         gait = build_problem(NAMES[problem])
         started = time.perf_counter()
-        ours = solve(gait.problem, mesh_intervals=args.mesh, progress=False)
+        ours = gait.solve(args.mesh, progress=False)
         wall = time.perf_counter() - started
         differences = compare_solutions(problem, ours, moco_dir)
         entry = {

@@ -122,18 +122,17 @@ def command_dynamic(args: argparse.Namespace) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from staticdyn.atomic import atomic_write_json
-    from staticdyn.dynamic import solve
     from staticdyn.dynamic.outputs import gait_outputs
-    from staticdyn.dynamic.problems import build_problem
+    from staticdyn.dynamic.problems import build_problem, complete_guess
 
     guess_solution = None
     if args.problem in ("moco-2d-predictive", "ap2001-2d") and args.guess is None:
         print("solving moco-2d-tracking first, for the guess", file=sys.stderr)
         tracking = build_problem("moco-2d-tracking")
-        guess_solution = solve(tracking.problem, mesh_intervals=args.mesh,
-                               method=args.transcription, progress=not args.quiet)
+        guess_solution = tracking.solve(args.mesh, method=args.transcription,
+                                        progress=not args.quiet)
     gait = build_problem(args.problem, guess_solution=guess_solution,
-                         metabolics=args.metabolics)
+                         metabolics=args.metabolics, tendon=args.tendon)
     guess = None
     if args.guess is not None:
         from staticdyn.dynamic.problem import Guess
@@ -143,14 +142,15 @@ def command_dynamic(args: argparse.Namespace) -> int:
         names = [c for c in table.columns if c != "time"]
         state_names = [c for c in names if c in gait.layout.state_names]
         control_names = [c for c in names if c in gait.layout.control_names]
-        guess = Guess(table["time"].to_numpy(), table[state_names].to_numpy(),
-                      table[control_names].to_numpy(), state_names=tuple(state_names),
-                      control_names=tuple(control_names))
+        guess = complete_guess(gait, Guess(
+            table["time"].to_numpy(), table[state_names].to_numpy(),
+            table[control_names].to_numpy(), state_names=tuple(state_names),
+            control_names=tuple(control_names)))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    solution = solve(gait.problem, mesh_intervals=args.mesh, method=args.transcription,
-                     progress=not args.quiet, log_file=out / "ipopt.log", guess=guess,
-                     max_iterations=args.max_iterations)
+    solution = gait.solve(args.mesh, method=args.transcription, progress=not args.quiet,
+                          log_file=out / "ipopt.log", guess=guess,
+                          max_iterations=args.max_iterations)
     with staged_directory(out / "results") as staging:
         solution.to_sto(staging)
         outputs = gait_outputs(gait.layout, solution)
@@ -165,7 +165,8 @@ def command_dynamic(args: argparse.Namespace) -> int:
             "worst_constraint": None if solution.worst_constraint is None
             else str(solution.worst_constraint),
             "mesh_intervals": args.mesh, "transcription": args.transcription,
-            "final_time": solution.final_time,
+            "final_time": solution.final_time, "tendon": gait.layout.tendon,
+            "parameters": solution.parameters,
             "max_skeletal_residual": float(outputs.skeletal_residual.max()),
         }
         atomic_write_json(staging / "summary.json", summary)
@@ -269,6 +270,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--metabolics", choices=("anderson1999", "bhargava2004"),
                    default="anderson1999", help="metabolic model of ap2001-2d")
     p.add_argument("--mesh", type=int, default=50, help="mesh intervals")
+    p.add_argument("--tendon", choices=("rigid", "compliant"), default=None,
+                   help="tendon model (default: rigid for Moco's problems, compliant for "
+                        "ap2001-2d)")
     p.add_argument("--transcription", default="hermite-simpson",
                    choices=("hermite-simpson", "trapezoidal", "radau3"))
     p.add_argument("--guess", type=Path, default=None, help="a solution.sto to start from")

@@ -10,7 +10,6 @@ import sys
 import numpy as np
 import pytest
 
-from staticdyn.dynamic import solve
 from staticdyn.dynamic.gait import symmetry_pairs
 from staticdyn.dynamic.outputs import (
     forward_simulation,
@@ -28,7 +27,7 @@ MESH = 10  # CI mesh; the full problems use 50 (benchmarks/dynamic_vs_moco.py)
 @pytest.fixture(scope="module")
 def tracking():
     gait = build_problem("moco-2d-tracking")
-    solution = solve(gait.problem, mesh_intervals=MESH, progress=False)
+    solution = gait.solve(MESH, progress=False)
     return gait, solution
 
 
@@ -65,17 +64,44 @@ def test_tracking_problem_converges_on_a_coarse_mesh(tracking):
     assert 100 < outputs.metabolic_rate.mean() < 2000
 
 
-def test_forward_simulation_reproduces_the_collocated_motion(tracking):
-    gait, solution = tracking
-    outputs = gait_outputs(gait.layout, solution)
+FORWARD_MESH = 100  # fine enough that the open-loop drift stays small over the half cycle
+
+
+@pytest.fixture(scope="module")
+def tracking_fine():
+    gait = build_problem("moco-2d-tracking")
+    return gait, gait.solve(FORWARD_MESH, progress=False)
+
+
+def _forward_error_deg(gait, solution):
+    outputs = gait_outputs(gait.layout, solution, metabolics=None)
     simulated = forward_simulation(gait.layout, solution)
     rotational = [c.name for c in gait.layout.model.coordinates if c.is_rotational]
-    error = np.rad2deg(simulated[rotational].to_numpy() - outputs.coordinates[rotational])
-    # Open-loop walking is unstable, so the simulation drifts away eventually; measured on
-    # this mesh: 0.31° RMS over the first 20 % of the half cycle, 0.69° over 30 %, 3.5° over
-    # 50 %; with 50 intervals 0.03° over 50 % and 3.6° over the whole half cycle.
-    first_fifth = len(error) // 5 + 1
-    assert np.sqrt(np.mean(error.to_numpy()[:first_fifth] ** 2)) < 1.0
+    return np.rad2deg(simulated[rotational].to_numpy() - outputs.coordinates[rotational].to_numpy())
+
+
+def _rms(values):
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+@pytest.mark.slow
+def test_forward_simulation_reproduces_the_collocated_motion(tracking_fine):
+    """Transcription check (issue acceptance): the optimal excitations and lumbar control,
+    integrated from the initial state by SciPy's stiff BDF solver, reproduce the collocated
+    joint angles within 2° RMS over the whole half cycle. Open-loop walking is unstable, so
+    the check needs a mesh whose collocation error is small: measured 0.08° RMS over the half
+    cycle with 100 Hermite-Simpson intervals, 4.2° with 50 and 27° with 10 (0.007°, 0.03° and
+    2.4° over the first half)."""
+    gait, solution = tracking_fine
+    assert solution.success, solution.message
+    assert _rms(_forward_error_deg(gait, solution)) < 2.0
+
+
+def test_forward_simulation_on_a_coarse_mesh_holds_early_on(tracking):
+    gait, solution = tracking
+    error = _forward_error_deg(gait, solution)
+    # 10 intervals: 0.31° RMS over the first quarter of the half cycle (then it drifts).
+    assert _rms(error[: len(error) // 4 + 1]) < 1.0
 
 
 def test_full_cycle_mirrors_the_half_cycle(tracking):
@@ -144,11 +170,11 @@ def test_compliant_tendon_tracking_converges_with_tendon_equilibrium(tracking):
     assert "/forceset/soleus_r/normalized_tendon_force" in gait.layout.state_names
     assert "/forceset/soleus_r/implicitderiv_normalized_tendon_force" in \
         gait.problem.derivative_controls
-    solution = solve(gait.problem, mesh_intervals=MESH, progress=False)
+    solution = gait.solve(MESH, progress=False)
     assert solution.success, solution.message
     outputs = gait_outputs(gait.layout, solution, metabolics=None)
-    assert outputs.tendon_equilibrium_residual.max() < 1e-6
-    assert outputs.skeletal_residual.max() < 1e-5
+    assert outputs.tendon_equilibrium_residual.max() < 1e-4  # IPOPT constr_viol_tol (F0 units)
+    assert outputs.skeletal_residual.max() < 1e-2  # constr_viol_tol 1e-4 x residual scale 100
     f0 = np.array([m.max_isometric_force for m in gait.layout.model.muscles])
     tendon_force = solution.states.filter(like="normalized_tendon_force").to_numpy()
     np.testing.assert_allclose(outputs.muscle_forces.to_numpy(), tendon_force * f0, rtol=1e-12)

@@ -41,10 +41,18 @@ PLANAR_NOTES = [
     "ab/adduction, so the hip abductors that dominate A&P's hip contact force are absent.",
     "A&P's ankle had a subtalar joint, which they suspected inflated their ankle contact force; "
     "this model welds it.",
-    "The dynamic solution here uses rigid tendons and smooth foot-ground contact; A&P had "
-    "compliant tendons. The FLV static solution still accounts for tendon compliance and "
-    "pennation in the fiber kinematics, as A&P's did.",
+    "Foot-ground contact is four smooth spheres per model (Moco's 2-D model); A&P's foot had "
+    "viscoelastic springs under the hindfoot and toes.",
 ]
+TENDON_NOTES = {
+    "compliant": "The dynamic solution has compliant tendons (De Groote 2016's implicit tendon "
+                 "dynamics on the model's DeGrooteFregly2016 muscles), as A&P's had; the FLV "
+                 "static solution accounts for tendon compliance and pennation in the fiber "
+                 "kinematics, as A&P's did.",
+    "rigid": "The dynamic solution has rigid tendons (A&P's were compliant); the FLV static "
+             "solution still accounts for tendon compliance and pennation in the fiber "
+             "kinematics, as A&P's did.",
+}
 
 
 def _spline(time: np.ndarray, table: pd.DataFrame, at: np.ndarray) -> pd.DataFrame:
@@ -54,15 +62,13 @@ def _spline(time: np.ndarray, table: pd.DataFrame, at: np.ndarray) -> pd.DataFra
 
 def solve_dynamic(mesh: int, metabolics: str, say: Callable[[str], None]):
     """Tracking solve (the guess), then the A&P predictive problem."""
-    from staticdyn.dynamic import solve
-
     say(f"[dynamic 1/2] tracking the reference gait for the initial guess ({mesh} intervals)")
     tracking = build_problem("moco-2d-tracking")
-    guess = solve(tracking.problem, mesh_intervals=mesh, progress=True)
+    guess = tracking.solve(mesh, progress=True)
     say(f"[dynamic 2/2] A&P problem: metabolic energy per distance ({metabolics}) + ligament "
         "penalty")
     gait = build_problem("ap2001-2d", guess_solution=guess, metabolics=metabolics)
-    solution = solve(gait.problem, mesh_intervals=mesh, progress=True)
+    solution = gait.solve(mesh, progress=True)
     total = guess.solve_seconds + solution.solve_seconds
     return gait, solution, total, guess
 
@@ -74,7 +80,10 @@ def load_dynamic(directory: Path, metabolics: str):
     table = read_storage(directory / "solution.sto")
     summary_path = directory / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
-    gait = build_problem("ap2001-2d", metabolics=metabolics)
+    # Compliant-tendon solutions carry the tendon-force states (Moco's names).
+    tendon = "compliant" if any(str(c).endswith("/normalized_tendon_force")
+                                for c in table.columns) else "rigid"
+    gait = build_problem("ap2001-2d", metabolics=metabolics, tendon=tendon)
     missing = [c for c in gait.layout.state_names + gait.layout.control_names
                if c not in table.columns]
     if missing:
@@ -219,7 +228,7 @@ def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: 
         "anderson_pandy_2001_peaks_bw": AP_PEAKS_BW,
         "gait_events_pct": events,
     }
-    notes = list(PLANAR_NOTES)
+    notes = list(PLANAR_NOTES) + [TENDON_NOTES[gait.layout.tendon]]
     if not solution.success:
         notes.insert(0, f"The dynamic optimization did not converge ({solution.status}); the "
                         "comparison uses its last iterate and is not conclusive.")

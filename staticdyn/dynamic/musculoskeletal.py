@@ -39,6 +39,22 @@ class NodeLayout:
 
 TENDONS = ("rigid", "compliant")
 
+#: tanh smoothing b of the Umberger and Anderson switches (u > a, l̃ > 1, v_M > 0 in m/s) in
+#: the optimization, as Moco smooths Bhargava 2004 (velocity and heat-rate smoothing 10): the
+#: exact switches leave IPOPT without convergence (measured: ap2001-2d with anderson1999, 10
+#: intervals, 1000 iterations). Bhargava 2004 keeps Moco's own smoothing.
+METABOLIC_SMOOTHING = 10.0
+
+
+def _optimization_settings(kind: str):
+    from staticdyn.model.metabolics import AndersonSettings, Umberger2003Settings
+
+    if kind == "anderson1999":
+        return AndersonSettings(smoothing=METABOLIC_SMOOTHING)
+    if kind == "umberger2003":
+        return Umberger2003Settings(smoothing=METABOLIC_SMOOTHING)
+    return None
+
 
 def compliant_fiber_state(parameters, muscle_tendon_length, lengthening_speed,
                           tendon_force, tendon_force_derivative):
@@ -170,7 +186,8 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
         tau = inverse(s.q, s.qd, s.qdd, contact_force, contact_point, torque)
         residual = tau - muscle_moments - actuator_forces
         if metabolics and m:
-            rate = metabolic_rate_function(model, metabolics)
+            rate = metabolic_rate_function(model, metabolics,
+                                           _optimization_settings(metabolics))
             optimal = SX(np.array([mu.optimal_fiber_length for mu in model.muscles]))
             vmax = SX(np.array([float(mu.parameters.get("max_contraction_velocity", 10.0))
                                 for mu in model.muscles]))

@@ -18,7 +18,9 @@ continuous problems are the same.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -57,14 +59,36 @@ CONTACT_GROUPS = {"Right_GRF": ("contactHeel_r", "contactFront_r"),
                   "Left_GRF": ("contactHeel_l", "contactFront_l")}
 
 
+#: IPOPT's adaptive barrier update (Nocedal, Wächter & Waltz 2009) instead of its default
+#: monotone (Fiacco-McCormick) one, for Moco's problems. Measured, 50 Hermite-Simpson
+#: intervals: moco-2d-tracking 1.53040 in 45 iterations (monotone 1.56039 in 77; Moco 1.53037),
+#: moco-2d-metabolics 1.40261 in 297 (monotone 1.41085 in 174; Moco 1.39272). The problems are
+#: multimodal; the adaptive update keeps the iterates central longer and lands in the better
+#: optimum here.
+ADAPTIVE_BARRIER = {"mu_strategy": "adaptive"}
+
+
 @dataclass(frozen=True)
 class GaitProblem:
-    """An optimal-control problem with its gait layout and where its reference came from."""
+    """An optimal-control problem with its gait layout and where its reference came from.
+
+    ``ipopt_options`` are the IPOPT settings this problem is solved with by default
+    (:meth:`solve`, the CLI, the report, the benchmark).
+    """
 
     name: str
     problem: OptimalControlProblem
     layout: GaitLayout
     description: str
+    ipopt_options: Mapping[str, Any] = field(default_factory=dict)
+
+    def solve(self, mesh_intervals: int | Sequence[float] = 50, **options: Any):
+        """:func:`staticdyn.dynamic.solve` of the problem with its IPOPT settings
+        (``ipopt_options`` given here override them)."""
+        from staticdyn.dynamic.solve import solve
+
+        ipopt = {**self.ipopt_options, **(options.pop("ipopt_options", None) or {})}
+        return solve(self.problem, mesh_intervals, ipopt_options=ipopt, **options)
 
 
 def moco_bounds() -> dict[str, tuple[float, float]]:
@@ -205,7 +229,17 @@ def build_problem(name: str, *, guess_solution=None,
         initial_time=0.0, final_time=time_bounds,
         guess=guess,
         derivative_controls=derivative_controls)
-    return GaitProblem(name, problem, layout, description)
+    return GaitProblem(name, problem, layout, description, ADAPTIVE_BARRIER)
+
+
+def complete_guess(gait: GaitProblem, guess: Guess) -> Guess:
+    """``guess`` (e.g. read from a solution file) completed for ``gait``'s problem: tendon
+    forces for compliant tendons (:func:`with_tendon_force_guess`) and the displacement
+    parameter from the guess's motion."""
+    guess = with_tendon_force_guess(gait.layout, guess)
+    if "displacement" in gait.problem.parameter_names:
+        guess = _with_parameters(guess, {"displacement": displacement_of(gait.layout, guess)})
+    return guess
 
 
 def _with_parameters(guess: Guess, values: dict[str, float]) -> Guess:
