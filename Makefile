@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $@ $(STAMP_RUN)
 
 report: $(STAMP_RUN)
-	$(BIN)/staticdyn report --mesh 10 --metabolics bhargava2004 --out reports/default
+	$(BIN)/staticdyn report --out reports/default
 	@echo "report: $(CURDIR)/reports/default/index.html"
 
 test: $(STAMP)

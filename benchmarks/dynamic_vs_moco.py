@@ -1,16 +1,17 @@
 """staticdyn's dynamic optimization vs OpenSim Moco 4.6 on Moco's 2-D walking problems, in one run.
 
-    .venv/bin/python benchmarks/dynamic_vs_moco.py [--problems tracking metabolics]
-        [--mesh 50] [--moco-results DIR]
+    .venv/bin/python benchmarks/dynamic_vs_moco.py [--problems tracking metabolics predictive]
+        [--mesh 50] [--moco-results DIR] [--out FILE]
 
 For each problem: Moco solves it (``benchmarks/moco_2d_walking.py`` in a subprocess: opensim and
 casadi cannot share a process; single-threaded, as staticdyn), staticdyn solves the same
 problem (``staticdyn.dynamic.problems``), and the script prints wall times and their ratio,
 both objectives and their terms, and the RMS differences of joint angles (deg), activations
 and ground reaction forces (N) between the two solutions (staticdyn's interpolated onto Moco's
-times). ``--moco-results DIR`` reuses Moco solutions written earlier (``DIR/<problem>``) instead
-of re-running Moco (say so in any figure you quote). Results go to
-``benchmarks/results/dynamic_vs_moco.json``.
+times). ``predictive`` (not in the default run: Moco takes ~40 min on it) starts both sides
+from their own tracking solution and times the prediction alone. ``--moco-results DIR``
+reuses Moco solutions written earlier (``DIR/<problem>``) instead of re-running Moco (say so in
+any figure you quote). Results go to ``benchmarks/results/dynamic_vs_moco.json``.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-NAMES = {"tracking": "moco-2d-tracking", "metabolics": "moco-2d-metabolics"}
+NAMES = {"tracking": "moco-2d-tracking", "metabolics": "moco-2d-metabolics",
+         "predictive": "moco-2d-predictive"}
 
 
 def run_moco(problem: str, mesh: int, workdir: Path) -> dict:
@@ -125,7 +127,16 @@ def main() -> None:
             moco = run_moco(problem, args.mesh, workdir)
             moco_dir = workdir / problem
             moco["rerun"] = True
-        gait = build_problem(NAMES[problem])
+        guess_entry = {}
+        guess_solution = None
+        if problem == "predictive":
+            # As Moco's example: the prediction starts from the tracking solution; both sides
+            # time the prediction alone (Moco's tracking guess is solved beforehand too).
+            started = time.perf_counter()
+            guess_solution = build_problem(NAMES["tracking"]).solve(args.mesh, progress=False)
+            guess_entry = {"guess_tracking_seconds": time.perf_counter() - started,
+                           "guess_tracking_objective": guess_solution.objective}
+        gait = build_problem(NAMES[problem], guess_solution=guess_solution)
         started = time.perf_counter()
         ours = gait.solve(args.mesh, progress=False)
         wall = time.perf_counter() - started
@@ -133,11 +144,13 @@ def main() -> None:
         entry = {
             "moco": {"objective": moco["objective"], "terms": moco["objective_terms"],
                      "iterations": moco["iterations"], "seconds": moco["solve_wall_seconds"],
-                     "status": moco["status"], "rerun_in_this_run": moco["rerun"]},
+                     "status": moco["status"], "rerun_in_this_run": moco["rerun"],
+                     "final_time": moco.get("final_time")},
             "staticdyn": {"objective": ours.objective, "terms": ours.objective_terms,
                           "iterations": ours.iterations, "seconds": wall,
                           "solve_seconds": ours.solve_seconds, "status": ours.status,
-                          "max_constraint_violation": ours.max_constraint_violation},
+                          "max_constraint_violation": ours.max_constraint_violation,
+                          "final_time": ours.final_time, **guess_entry},
             "speedup": moco["solve_wall_seconds"] / wall,
             "objective_relative_difference": (ours.objective - moco["objective"])
             / moco["objective"],

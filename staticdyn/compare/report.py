@@ -422,7 +422,9 @@ def _protocol(inputs: ComparisonInputs) -> list[str]:
     return [
         f"<b>Dynamic optimization</b> of a symmetric half gait cycle of "
         f"<code>{html.escape(inputs.model_name)}</code> ({n_muscles} muscles, {nodes} nodes"
-        + (f", {html.escape(objective_text)}" if objective_text else "") + ").",
+        + (f", {html.escape(objective_text)}" if objective_text else "") + ")"
+        + (f": {html.escape(str(summary['protocol']))}" if summary.get("protocol") else "")
+        + ".",
         f"Its kinematics and muscular joint moments are the input of <b>static optimization</b>"
         f" at {frame_text} frames (A&amp;P §2.3): minimize Σ a² subject to Σ F r = T "
         f"(Eqs 13–14), no activation dynamics.",
