@@ -8,8 +8,9 @@ casadi cannot share a process; single-threaded, as staticdyn), staticdyn solves 
 problem (``staticdyn.dynamic.problems``), and the script prints wall times and their ratio,
 both objectives and their terms, and the RMS differences of joint angles (deg), activations
 and ground reaction forces (N) between the two solutions (staticdyn's interpolated onto Moco's
-times). ``predictive`` (not in the default run: Moco takes ~40 min on it) starts both sides
-from their own tracking solution and times the prediction alone. ``--moco-results DIR``
+times as fractions of the half cycle). ``predictive`` (not in the default run: Moco takes
+~40 min on it) starts both sides from their own tracking solution and times the prediction
+alone. ``--moco-results DIR``
 reuses Moco solutions written earlier (``DIR/<problem>``) instead of re-running Moco (say so in
 any figure you quote). Results go to ``benchmarks/results/dynamic_vs_moco.json``.
 """
@@ -65,12 +66,15 @@ def compare_solutions(problem: str, ours, moco_dir: Path) -> dict:
     moco = _read_table(moco_dir / "moco_solution.sto")
     time_moco = moco["time"].to_numpy()
     time_ours = ours.time
+    # Compare at the same fraction of the half cycle (the predictive final times differ).
+    phase_moco = (time_moco - time_moco[0]) / (time_moco[-1] - time_moco[0])
+    phase_ours = (time_ours - time_ours[0]) / (time_ours[-1] - time_ours[0])
     result = {}
     angles, activations = [], []
     for name in gait.layout.state_names:
         if name not in moco.columns:
             continue
-        ours_values = np.interp(time_moco, time_ours, ours.states[name].to_numpy())
+        ours_values = np.interp(phase_moco, phase_ours, ours.states[name].to_numpy())
         difference = ours_values - moco[name].to_numpy()
         if name.endswith("/value") and "pelvis_t" not in name.split("/")[-2][:8]:
             angles.append(np.rad2deg(difference))
@@ -93,7 +97,9 @@ def compare_solutions(problem: str, ours, moco_dir: Path) -> dict:
                 if not columns:
                     continue
                 summed = table.filter(regex=f"_f{axis}$").sum(axis=1).to_numpy()
-                ours_interp = np.interp(grf["time"].to_numpy(), time_ours, summed)
+                grf_time = grf["time"].to_numpy()
+                ours_interp = np.interp((grf_time - grf_time[0]) / (grf_time[-1] - grf_time[0]),
+                                        phase_ours, summed)
                 differences.append(ours_interp - grf[columns[0]].to_numpy())
         if differences:
             result["grf_rms_n"] = float(np.sqrt(np.mean(np.square(differences))))

@@ -166,6 +166,7 @@ def command_dynamic(args: argparse.Namespace) -> int:
             else str(solution.worst_constraint),
             "mesh_intervals": args.mesh, "transcription": args.transcription,
             "final_time": solution.final_time, "tendon": gait.layout.tendon,
+            "metabolics": args.metabolics if args.problem == "ap2001-2d" else None,
             "parameters": solution.parameters,
             "max_skeletal_residual": float(outputs.skeletal_residual.max()),
         }

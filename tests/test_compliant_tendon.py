@@ -4,7 +4,7 @@ OpenSim 4.6's DeGrooteFregly2016Muscle in implicit tendon-compliance mode, live.
 ``tests/opensim_compliant_tendon.py`` (a subprocess, importing only opensim) evaluates the
 muscles of the exported ``moco_2d_gait`` at poses of Moco's walking reference with random
 activations, normalized tendon forces and tendon-force derivatives; the node function must give
-the same fiber lengths, fiber velocities, pennation, tendon forces and equilibrium residuals.
+the same fiber lengths, fiber velocities, tendon forces and equilibrium residuals.
 """
 
 from __future__ import annotations

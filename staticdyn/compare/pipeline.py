@@ -83,7 +83,13 @@ def load_dynamic(directory: Path, metabolics: str):
     # Compliant-tendon solutions carry the tendon-force states (Moco's names).
     tendon = "compliant" if any(str(c).endswith("/normalized_tendon_force")
                                 for c in table.columns) else "rigid"
-    gait = build_problem("ap2001-2d", metabolics=metabolics, tendon=tendon)
+    from staticdyn.dynamic.problems import PROBLEMS
+
+    problem_name = str(summary.get("problem", "ap2001-2d"))
+    if problem_name not in PROBLEMS:
+        problem_name = "ap2001-2d"
+    gait = build_problem(problem_name, metabolics=summary.get("metabolics") or metabolics,
+                         tendon=tendon)
     missing = [c for c in gait.layout.state_names + gait.layout.control_names
                if c not in table.columns]
     if missing:
@@ -92,6 +98,7 @@ def load_dynamic(directory: Path, metabolics: str):
         raise DataError(f"{directory / 'solution.sto'}: not a moco_2d_gait solution; missing "
                         f"columns {missing[:4]}")
     solution = types.SimpleNamespace(
+        problem=gait.problem,
         time=table["time"].to_numpy(), states=table[list(gait.layout.state_names)],
         controls=table[list(gait.layout.control_names)],
         objective=float(summary.get("objective", float("nan"))),
@@ -229,6 +236,10 @@ def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: 
         "gait_events_pct": events,
     }
     notes = list(PLANAR_NOTES) + [TENDON_NOTES[gait.layout.tendon]]
+    if gait.name != "ap2001-2d":
+        notes.insert(0, f"The dynamic solution solves {gait.name} ({gait.description}), not "
+                        "A&P's problem (metabolic energy per distance); the comparison of static "
+                        "and dynamic solutions holds for it all the same.")
     if not solution.success:
         notes.insert(0, f"The dynamic optimization did not converge ({solution.status}); the "
                         "comparison uses its last iterate and is not conclusive.")

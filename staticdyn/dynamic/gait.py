@@ -347,8 +347,9 @@ def displacement_parameter(layout: GaitLayout, index: int = 0, name: str = "disp
     p[index] = |r_com(tf) − r_com(t0)| tying it to the motion, and an endpoint function reading
     it, to ``divide_by``. ∫ f dt / p is the same goal as ∫ f dt / |Δr_com| on every feasible
     point, but its Hessian couples the integrand's node variables with one parameter instead
-    of with every coordinate at both endpoints: on moco-2d-metabolics (50 intervals) 56 000
-    instead of 169 000 Lagrangian-Hessian nonzeros.
+    of with every coordinate at both endpoints: on moco-2d-metabolics (50 intervals) 66 000
+    instead of 169 000 Lagrangian-Hessian nonzeros. ``index`` is the parameter's position; the
+    problem must have ``index + 1`` parameters.
     """
     displacement = centre_of_mass_displacement(layout).function
     n_x, n_u = len(layout.state_names), len(layout.control_names)
@@ -358,7 +359,7 @@ def displacement_parameter(layout: GaitLayout, index: int = 0, name: str = "disp
     constraint = EndpointConstraint(
         f"{name}_definition",
         casadi.Function(f"{name}_definition", [x0, xf, u0, uf, p, t0, tf],
-                        [p[index] - displacement(x0, xf, p, t0, tf)]),
+                        [p[index] - displacement(x0, xf, SX(0, 1), t0, tf)]),
         0.0, 0.0, labels=[f"{name} = |r_com(tf) - r_com(t0)|"])
     reader = EndpointFunction(name, casadi.Function(name, [x0, xf, p, t0, tf], [p[index]]))
     return Variable(name, 1e-3, 10.0), constraint, reader
@@ -369,6 +370,12 @@ def displacement_of(layout: GaitLayout, guess) -> float:
     com = centre_of_mass_function(layout.model)
     names = layout.state_names[:layout.n_coordinates]
     column = {name: k for k, name in enumerate(guess.state_names or layout.state_names)}
+    missing = [name for name in names if name not in column]
+    if missing:
+        from staticdyn.errors import DataError
+
+        raise DataError(f"guess: no column for {', '.join(missing[:3])}"
+                        + (" ..." if len(missing) > 3 else ""))
     first = [guess.states[0, column[name]] for name in names]
     last = [guess.states[-1, column[name]] for name in names]
     return float(np.linalg.norm(np.asarray(com(last) - com(first)).ravel()))

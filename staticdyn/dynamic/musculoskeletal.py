@@ -40,9 +40,11 @@ class NodeLayout:
 TENDONS = ("rigid", "compliant")
 
 #: tanh smoothing b of the Umberger and Anderson switches (u > a, l̃ > 1, v_M > 0 in m/s) in
-#: the optimization, as Moco smooths Bhargava 2004 (velocity and heat-rate smoothing 10): the
-#: exact switches leave IPOPT without convergence (measured: ap2001-2d with anderson1999, 10
-#: intervals, 1000 iterations). Bhargava 2004 keeps Moco's own smoothing.
+#: the optimization: staticdyn's choice, the value Moco uses for its Bhargava 2004 velocity and
+#: heat-rate smoothing (Bhargava has no u > a or l̃ > 1 switch). The exact switches leave IPOPT
+#: without convergence (measured: ap2001-2d with anderson1999, 10 intervals, 1000 iterations);
+#: with b = 10 it converges in 99. The dynamic solution's reported metabolic rates are these
+#: smoothed ones. Bhargava 2004 keeps Moco's own smoothing.
 METABOLIC_SMOOTHING = 10.0
 
 

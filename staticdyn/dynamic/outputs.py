@@ -30,7 +30,9 @@ class GaitOutputs:
         (``<coordinate>_moment``): the input of static optimization (A&P 2001 §2.3).
     contact_forces : DataFrame N, ``<contact>_fx|fy|fz`` in ground, on the foot.
     metabolic_rate : Series W (whole body, basal included).
-    skeletal_residual : Series, max |ID residual| per node (N m or N).
+    skeletal_residual : Series, max |ID residual| per node (N m or N): the problem's own
+        skeletal-dynamics residual (ligament torques included) when the solution carries its
+        problem, else the model's (muscles, actuators, contact).
     normalized_fiber_lengths, normalized_fiber_velocities : DataFrames, muscle-name columns
         (l_M/l_opt; v_M/(v_max l_opt)).
     tendon_equilibrium_residual : Series, max |fiber-tendon force balance| per node (units of
@@ -83,6 +85,13 @@ def gait_outputs(layout: GaitLayout, solution: DynamicSolution,
     function, node_layout = node_function(model, metabolics=metabolics, tendon=layout.tendon)
     (residual, force, moments, contact, rate, _, _, fiber_length, fiber_velocity,
      equilibrium) = evaluate_frames(function, *arguments)
+    problem = getattr(solution, "problem", None)
+    skeletal = {c.name: c for c in getattr(problem, "path_constraints", ())}.get(
+        "skeletal_dynamics")
+    if skeletal is not None:
+        # the problem's own residual: ligament and other passive torques included
+        (residual,) = evaluate_frames(skeletal.function, x, u, np.zeros((len(x), 0)),
+                                      np.asarray(solution.time, dtype=float)[:, None])[:1]
     index = pd.Index(solution.time, name="time")
     coordinates = list(model.coordinate_names)
     muscles = list(model.muscle_names)

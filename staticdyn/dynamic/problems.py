@@ -229,7 +229,7 @@ def build_problem(name: str, *, guess_solution=None,
         initial_time=0.0, final_time=time_bounds,
         guess=guess,
         derivative_controls=derivative_controls)
-    return GaitProblem(name, problem, layout, description, ADAPTIVE_BARRIER)
+    return GaitProblem(name, problem, layout, description, dict(ADAPTIVE_BARRIER))
 
 
 def complete_guess(gait: GaitProblem, guess: Guess) -> Guess:
@@ -271,18 +271,19 @@ def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=N
     0.001 ∫ Σ T_lig² dt), activation dynamics A&P Eq. 2, terminal symmetry of joint angles,
     velocities, activations and excitations (Eqs. 3-6; pelvis translation excluded), final
     time fixed to the reference half-cycle duration, exponential ligament torques at hip, knee,
-    ankle (:data:`staticdyn.model.passive.ANDERSON_1999`). The criterion is divided by body
-    mass as well (J/(kg m), the cost of transport), which scales it without changing the
-    solution.
+    ankle (:data:`staticdyn.model.passive.ANDERSON_1999`), compliant tendons as A&P's (De
+    Groote 2016's implicit formulation on the model's DeGrooteFregly2016 muscles;
+    ``tendon="rigid"`` as Moco's examples run them). The criterion is divided by body mass as
+    well (J/(kg m), the cost of transport), which scales it without changing the solution.
 
     Departures, stated: A&P fixed the initial joint states to averaged data; here, with
     reference data from another simulation, fixing all of them together with the symmetry
     constraints left IPOPT without a feasible point (measured: 1000 iterations, symmetry
     violated by 5e-3 rad), so the initial states are free and the average speed is held at
-    the reference's (the displacement of the centre of mass over the half cycle); rigid
-    tendons are compliant as A&P's (De Groote 2016's implicit formulation on the model's
-    DeGrooteFregly2016 muscles; ``tendon="rigid"`` as Moco's examples run them); a small
-    effort regularization
+    the reference's (the displacement of the centre of mass over the half cycle); the
+    metabolic model's switches (u > a, l̃ > 1, shortening) are tanh-smoothed
+    (:data:`staticdyn.dynamic.musculoskeletal.METABOLIC_SMOOTHING`); a small effort
+    regularization
     ``effort_regularization · ∫ Σ u² dt`` on excitations and the lumbar actuator (the planar
     model's lumbar joint has an ideal actuator, not muscles, and would otherwise be free) and
     ``acceleration_regularization · ∫ Σ q̈² dt`` on the implicit accelerations (without them
