@@ -356,3 +356,22 @@ def test_a_failure_midway_leaves_no_half_written_directory(inputs, tmp_path, mon
     assert sorted(p.name for p in tmp_path.iterdir()) == ["comparison"]
     assert [p.name for p in out.iterdir()] == ["index.html"]
     assert (out / "index.html").read_text() == "previous report"
+
+
+def test_right_leg_cycle_continues_with_the_left_leg_half_a_cycle_later():
+    from staticdyn.compare.metrics import difference_windows, right_leg_cycle
+
+    percent = np.linspace(0.0, 50.0, 11)
+    table = pd.DataFrame({"soleus_r": np.arange(11.0), "soleus_l": 100 + np.arange(11.0)})
+    cycle, cycle_percent = right_leg_cycle(table, percent)
+    assert list(cycle.columns) == ["soleus_r"]
+    np.testing.assert_allclose(cycle_percent, np.linspace(0.0, 100.0, 21))
+    np.testing.assert_allclose(cycle["soleus_r"].to_numpy()[:11], np.arange(11.0))
+    np.testing.assert_allclose(cycle["soleus_r"].to_numpy()[11:], 101 + np.arange(10.0))
+    # a left-leg difference early in the half cycle is a right-leg difference in swing
+    dynamic = pd.DataFrame({"soleus_r": np.zeros(11), "soleus_l": np.zeros(11)})
+    static = dynamic.copy()
+    static.loc[2, "soleus_l"] = 500.0
+    windows = difference_windows(dynamic, {"ideal": static}, {"soleus_r": 1000.0,
+                                                              "soleus_l": 1000.0}, percent)
+    assert windows.iloc[0]["start_pct"] == pytest.approx(60.0)

@@ -39,9 +39,27 @@ def muscle_table(dynamic: pd.DataFrame, static: dict[str, pd.DataFrame],
     return table[[c for c in columns if c in table.columns]]
 
 
+def right_leg_cycle(table: pd.DataFrame, percent: np.ndarray) -> tuple[pd.DataFrame, np.ndarray]:
+    """The right leg over the full gait cycle from a symmetric half cycle of both legs.
+
+    ``table`` holds ``<name>_r`` and ``<name>_l`` columns over the half cycle (``percent`` 0 to
+    50); the result holds the ``_r`` columns over 0-100 %: the right leg's own values, then the
+    left leg's shifted by 50 % (the symmetry of the half cycle). Tables without pairs are
+    returned as they are.
+    """
+    right = [c for c in table.columns if str(c).endswith("_r")]
+    left = [str(c)[:-2] + "_l" for c in right]
+    if not right or not all(c in table.columns for c in left):
+        return table, np.asarray(percent, dtype=float)
+    values = np.vstack([table[right].to_numpy(), table[left].to_numpy()[1:]])
+    cycle = np.concatenate([percent, np.asarray(percent[1:], dtype=float) + 50.0])
+    return pd.DataFrame(values, columns=right), cycle
+
+
 def contact_table(contact: dict[str, pd.DataFrame], percent: np.ndarray) -> pd.DataFrame:
     """Per joint (hip, knee, ankle; both legs pooled): peaks (BW), RMS differences of the static
-    solutions from the dynamic one (BW) and where in the cycle the difference peaks (%)."""
+    solutions from the dynamic one (BW) and where in the right leg's gait cycle the difference
+    peaks (%, 0-100, :func:`right_leg_cycle`)."""
     rows = {}
     for joint in ("hip", "knee", "ankle"):
         columns = [c for c in contact["dynamic"].columns if c.startswith(joint + "_")]
@@ -55,10 +73,12 @@ def contact_table(contact: dict[str, pd.DataFrame], percent: np.ndarray) -> pd.D
             difference = contact[label][columns].to_numpy() - contact["dynamic"][columns]
             difference = np.asarray(difference)
             row[f"rms_{label}_bw"] = float(np.sqrt(np.mean(difference ** 2)))
-            peak = np.abs(difference).max(axis=1)
+            cycle, cycle_percent = right_leg_cycle(
+                pd.DataFrame(np.abs(difference), columns=columns), percent)
+            peak = cycle.to_numpy().max(axis=1)
             if peak.max() >= worst:
                 worst = float(peak.max())
-                row["largest_difference_pct"] = float(percent[int(np.argmax(peak))])
+                row["largest_difference_pct"] = float(cycle_percent[int(np.argmax(peak))])
         rows[joint] = row
     return pd.DataFrame.from_dict(rows, orient="index")
 
@@ -74,11 +94,15 @@ def difference_curve(dynamic: pd.DataFrame, static: pd.DataFrame,
 def difference_windows(dynamic: pd.DataFrame, static: dict[str, pd.DataFrame],
                        f0: dict[str, float], percent: np.ndarray,
                        count: int = 2) -> pd.DataFrame:
-    """The ``count`` stretches of the cycle where static and dynamic forces differ most:
-    contiguous frames where the mean |ΔF|/F0 (both static solutions averaged) exceeds its
-    75th percentile, ranked by their mean difference."""
-    curve = np.mean([difference_curve(dynamic, table, f0) for table in static.values()],
-                    axis=0)
+    """The ``count`` stretches of the right leg's gait cycle (%, 0-100, from the symmetric half
+    cycle by :func:`right_leg_cycle`) where static and dynamic forces differ most: contiguous
+    frames where the mean |ΔF|/F0 (both static solutions averaged) exceeds its 75th
+    percentile, ranked by their mean difference."""
+    dynamic_cycle, cycle_percent = right_leg_cycle(dynamic, percent)
+    curve = np.mean([difference_curve(dynamic_cycle,
+                                      right_leg_cycle(table[dynamic.columns], percent)[0], f0)
+                     for table in static.values()], axis=0)
+    percent = cycle_percent
     above = curve > np.percentile(curve, 75)
     windows = []
     start = None
