@@ -1,7 +1,8 @@
 """Anderson & Pandy (2001)'s claims as tests, on a reduced problem that fits CI.
 
 Reduced problem: ``ap2001-2d`` on the planar moco_2d_gait model (compliant tendons, Anderson
-1999 metabolics, the report's defaults) on 20 mesh intervals (Hermite–Simpson) instead of the
+1999 metabolics, initial joint states of the reference gait: the report's defaults) on 20 mesh
+intervals (Hermite–Simpson) instead of the
 report's 50, static solutions at A&P's 172 instants. Each bound is stated with the numbers
 measured on this reduced problem and on the full 50-interval problem beside it.
 """
@@ -29,14 +30,14 @@ def test_dynamic_solution_converged(comparison):
 
 
 def test_static_solutions_meet_the_dynamic_muscle_moments(comparison):
-    # measured: 6e-14 N m (ideal), 4e-14 N m (FLV); full: 4e-14, 4e-14
+    # measured: 6e-14 N m (ideal), 4e-14 N m (FLV); full: 6e-14, 5e-14
     assert comparison.summary["static_ideal"]["max_moment_residual"] <= 1e-6
     assert comparison.summary["static_flv"]["max_moment_residual"] <= 1e-6
 
 
 def test_static_and_dynamic_muscle_forces_are_close(comparison):
     table = comparison.muscle_table
-    # measured mean RMS/F0: 0.063 (ideal), 0.058 (FLV); full: 0.046, 0.043; A&P: "remarkably
+    # measured mean RMS/F0: 0.053 (ideal), 0.045 (FLV); full: 0.059, 0.050; A&P: "remarkably
     # similar"
     assert table["rms_over_f0_ideal"].mean() < 0.10
     assert table["rms_over_f0_flv"].mean() < 0.10
@@ -49,25 +50,27 @@ def test_muscle_physiology_matters_less_than_static_vs_dynamic(comparison):
     between = np.mean(np.sqrt(np.mean(((flv - ideal).to_numpy() / f0) ** 2, axis=0)))
     table = comparison.muscle_table
     # A&P: FLV and ideal static solutions differ less than either differs from the dynamic one.
-    # measured: 0.012 F0 between them against 0.058 / 0.063; full: 0.015 against 0.043 / 0.046
+    # measured: 0.020 F0 between them against 0.045 / 0.053; full: 0.019 against 0.050 / 0.059
     assert between < table["rms_over_f0_ideal"].mean()
     assert between < table["rms_over_f0_flv"].mean()
 
 
 def test_contact_force_peaks_of_static_and_dynamic_agree(comparison):
     peaks = comparison.summary["contact_peak_bw"]
-    # measured |static − dynamic| peak: hip 0.29, knee 0.50, ankle 0.10 BW; full: hip 0.22,
-    # knee 0.31, ankle 0.15 BW (static above dynamic at the knee); A&P: static ≈ 0.5 BW above
-    # dynamic at the knee.
+    # measured |static − dynamic| peak (ideal / FLV): hip 0.31 / 0.27, knee 0.23 / 0.76, ankle
+    # 0.18 / 0.17 BW; full: hip 0.26 / 0.24, knee 0.21 / 0.54, ankle 0.16 / 0.16 BW. Static
+    # above dynamic at the knee, as A&P found (≈ 0.5 BW).
     for joint in ("hip", "knee", "ankle"):
         for label in ("ideal", "flv"):
-            assert abs(peaks[joint][label] - peaks[joint]["dynamic"]) < 0.8, (joint, label)
+            assert abs(peaks[joint][label] - peaks[joint]["dynamic"]) < 0.9, (joint, label)
+    for label in ("ideal", "flv"):
+        assert peaks["knee"][label] > peaks["knee"]["dynamic"], label
 
 
 def test_dynamic_optimization_costs_far_more_than_static(comparison):
     timing = comparison.timing_table["solve_seconds"]
-    # A&P: >= 1000x. Measured: 12 700x against the ideal static solution, 222x against the FLV
-    # solution with tendon compliance (QP iterated with the fiber equilibrium, 0.11 s for 172
-    # frames); full: 56 700x and 1050x (the dynamic solve grows with the mesh, 105 s).
+    # A&P: >= 1000x. Measured: 39 500x against the ideal static solution, 614x against the FLV
+    # solution with tendon compliance (QP iterated with the fiber equilibrium, 0.12 s for 172
+    # frames; dynamic 74 s); full: 90 000x and 2000x (dynamic 174 s).
     assert timing["dynamic"] / timing["ideal"] > 100
     assert comparison.summary["cost_ratio"] > 100

@@ -263,7 +263,8 @@ def _derivative_controls(layout: GaitLayout) -> tuple[str, ...]:
 def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=None,
                            effort_regularization: float = 1e-2,
                            acceleration_regularization: float = 1e-5,
-                           tendon: str = "compliant") -> GaitProblem:
+                           tendon: str = "compliant",
+                           initial_joint_states: str = "reference") -> GaitProblem:
     """Anderson & Pandy (2001)'s dynamic problem on the planar ``moco_2d_gait`` model.
 
     A predictive, symmetric half gait cycle minimising metabolic energy per distance travelled
@@ -276,11 +277,15 @@ def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=N
     ``tendon="rigid"`` as Moco's examples run them). The criterion is divided by body mass as
     well (J/(kg m), the cost of transport), which scales it without changing the solution.
 
-    Departures, stated: A&P fixed the initial joint states to averaged data; here, with
-    reference data from another simulation, fixing all of them together with the symmetry
-    constraints left IPOPT without a feasible point (measured: 1000 iterations, symmetry
-    violated by 5e-3 rad), so the initial states are free and the average speed is held at
-    the reference's (the displacement of the centre of mass over the half cycle); the
+    Initial joint states as A&P (who fixed them to averaged data): with
+    ``initial_joint_states="reference"`` (default) the joint angles and angular velocities of
+    hip, knee, ankle and lumbar at t = 0 are those of the reference gait (Moco's filtered
+    walking data and its spline derivatives); ``"free"`` leaves them to the optimizer.
+
+    Departures, stated: the pelvis's initial position, tilt and velocities are free (fixing
+    them too, measured on 10 intervals: converged but at 3.5 times the free-pelvis cost, as the
+    reference comes from another model's simulation), the average speed is held at the
+    reference's (the displacement of the centre of mass over the half cycle); the
     metabolic model's switches (u > a, l̃ > 1, shortening) are tanh-smoothed
     (:data:`staticdyn.dynamic.musculoskeletal.METABOLIC_SMOOTHING`); a small effort
     regularization
@@ -305,6 +310,19 @@ def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=N
     pelvis_tx = "/jointset/groundPelvis/pelvis_tx/value"
     states[[v.name for v in states].index(pelvis_tx)] = Variable(
         pelvis_tx, 0.0, 1.0, 0.0, 0.0, scale=1.0)
+    if initial_joint_states not in ("reference", "free"):
+        raise ValueError(f"initial_joint_states must be 'reference' or 'free', not "
+                         f"{initial_joint_states!r}")
+    if initial_joint_states == "reference":
+        for k, variable in enumerate(states):
+            coordinate = variable.name.split("/")[-2] if variable.name.startswith(
+                "/jointset/") else ""
+            if coordinate in model.coordinate_names and not coordinate.startswith("pelvis_"):
+                j = model.coordinate_index(coordinate)
+                value = (values if variable.name.endswith("/value") else speeds)[0, j]
+                states[k] = Variable(variable.name, variable.lower, variable.upper, value,
+                                     value, variable.final_lower, variable.final_upper,
+                                     variable.scale)
     speed = float((values[-1, model.coordinate_index("pelvis_tx")]
                    - values[0, model.coordinate_index("pelvis_tx")])
                   / (reference_time[-1] - reference_time[0]))
@@ -336,5 +354,7 @@ def anderson_pandy_problem(*, metabolics: str = "anderson1999", guess_solution=N
         derivative_controls=_derivative_controls(layout))
     description = (f"Anderson & Pandy 2001 protocol on moco_2d_gait: metabolic energy per "
                    f"distance ({metabolics}) + ligament penalty, Eq. 2 activation dynamics, "
-                   f"symmetric half cycle at the reference average speed, {tendon} tendons")
+                   f"symmetric half cycle at the reference average speed, {tendon} tendons, "
+                   + ("initial joint states of the reference gait"
+                      if initial_joint_states == "reference" else "free initial states"))
     return GaitProblem("ap2001-2d", problem, layout, description)
