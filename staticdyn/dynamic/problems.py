@@ -67,6 +67,14 @@ CONTACT_GROUPS = {"Right_GRF": ("contactHeel_r", "contactFront_r"),
 #: optimum here.
 ADAPTIVE_BARRIER = {"mu_strategy": "adaptive"}
 
+#: moco-2d-metabolics: the adaptive barrier with IPOPT's limited-memory (L-BFGS, 6 pairs)
+#: Hessian, as Moco solves it. Measured, 50 intervals: 1.39268 in 297 iterations and 24 s
+#: (Moco 1.39272), against 1.40261 in 297 iterations and 59 s with the exact Hessian: the
+#: exact Hessian of the smoothed Bhargava terms is strongly indefinite (inertia corrections in
+#: most iterations), and the quasi-Newton iterations are 2.5 times cheaper. On the tracking
+#: problem the exact Hessian is faster (45 iterations).
+LIMITED_MEMORY = {"mu_strategy": "adaptive", "hessian_approximation": "limited-memory"}
+
 
 @dataclass(frozen=True)
 class GaitProblem:
@@ -229,7 +237,8 @@ def build_problem(name: str, *, guess_solution=None,
         initial_time=0.0, final_time=time_bounds,
         guess=guess,
         derivative_controls=derivative_controls)
-    return GaitProblem(name, problem, layout, description, dict(ADAPTIVE_BARRIER))
+    options = LIMITED_MEMORY if name == "moco-2d-metabolics" else ADAPTIVE_BARRIER
+    return GaitProblem(name, problem, layout, description, dict(options))
 
 
 def complete_guess(gait: GaitProblem, guess: Guess) -> Guess:
