@@ -55,6 +55,18 @@ def _tail(text: str, limit: int = 4000) -> str:
     return text if len(text) <= limit else "...\n" + text[-limit:]
 
 
+def run_opensim_script(script: Path, task: dict[str, Any], directory: Path,
+                       timeout: float = 300) -> dict[str, Any]:
+    """Run an OpenSim-only helper ``script TASK.json RESULT.json`` in a subprocess (opensim and
+    casadi cannot share a process) and return the result it wrote; fail with its stderr."""
+    (directory / "task.json").write_text(json.dumps(task))
+    completed = subprocess.run(
+        [sys.executable, str(script), str(directory / "task.json"),
+         str(directory / "result.json")], capture_output=True, text=True, timeout=timeout)
+    assert completed.returncode == 0, completed.stderr[-4000:]
+    return json.loads((directory / "result.json").read_text())
+
+
 def run_opensim(task: dict[str, Any], workdir: Path, timeout: float = 600) -> dict[str, Any]:
     """Run one OpenSim task in a subprocess and return its result.
 

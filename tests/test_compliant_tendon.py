@@ -10,13 +10,11 @@ the same fiber lengths, fiber velocities, tendon forces and equilibrium residual
 from __future__ import annotations
 
 import importlib.util
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from opensim_reference import run_opensim_script
 
 from staticdyn.dynamic.musculoskeletal import node_function
 from staticdyn.io.trials import load_trial
@@ -65,12 +63,7 @@ def opensim(model, states, tmp_path_factory):
          "normalized_tendon_force_derivative": _by_name(muscles,
                                                         states["tendon_force_derivative"][i])}
         for i in range(N_STATES)]}
-    (directory / "task.json").write_text(json.dumps(task))
-    completed = subprocess.run(
-        [sys.executable, str(HELPER), str(directory / "task.json"),
-         str(directory / "result.json")], capture_output=True, text=True, timeout=300)
-    assert completed.returncode == 0, completed.stderr[-4000:]
-    return json.loads((directory / "result.json").read_text())["states"]
+    return run_opensim_script(HELPER, task, directory)["states"]
 
 
 @needs_opensim

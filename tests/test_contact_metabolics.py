@@ -10,14 +10,12 @@ up as Moco's example2DWalkingMetabolics, and two Umberger2010MuscleMetabolicsPro
 from __future__ import annotations
 
 import importlib.util
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import casadi
 import numpy as np
 import pytest
+from opensim_reference import run_opensim_script
 from scipy.integrate import solve_ivp
 
 from staticdyn.model.activation import (
@@ -116,12 +114,7 @@ def opensim(model, states, tmp_path_factory):
          "excitation": dict(zip(model.muscle_names, states["excitation"][i].tolist(),
                                 strict=True))}
         for i in range(N_STATES)]}
-    (directory / "task.json").write_text(json.dumps(task))
-    completed = subprocess.run(
-        [sys.executable, str(HELPER), str(directory / "task.json"),
-         str(directory / "result.json")], capture_output=True, text=True, timeout=300)
-    assert completed.returncode == 0, completed.stderr[-4000:]
-    return json.loads((directory / "result.json").read_text())
+    return run_opensim_script(HELPER, task, directory)
 
 
 def _muscle_columns(model, entry) -> dict[str, np.ndarray]:
