@@ -132,7 +132,8 @@ def command_dynamic(args: argparse.Namespace) -> int:
         guess_solution = tracking.solve(args.mesh, method=args.transcription,
                                         progress=not args.quiet)
     gait = build_problem(args.problem, guess_solution=guess_solution,
-                         metabolics=args.metabolics, tendon=args.tendon)
+                         metabolics=args.metabolics, tendon=args.tendon,
+                         skeletal_dynamics=args.skeletal_dynamics)
     guess = None
     if args.guess is not None:
         from staticdyn.dynamic.problem import Guess
@@ -166,6 +167,7 @@ def command_dynamic(args: argparse.Namespace) -> int:
             else str(solution.worst_constraint),
             "mesh_intervals": args.mesh, "transcription": args.transcription,
             "final_time": solution.final_time, "tendon": gait.layout.tendon,
+            "skeletal_dynamics": gait.layout.skeletal_dynamics,
             "metabolics": args.metabolics if args.problem == "ap2001-2d" else None,
             "parameters": solution.parameters,
             "max_skeletal_residual": float(outputs.skeletal_residual.max()),
@@ -274,6 +276,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tendon", choices=("rigid", "compliant"), default=None,
                    help="tendon model (default: rigid for Moco's problems, compliant for "
                         "ap2001-2d)")
+    p.add_argument("--skeletal-dynamics", choices=("implicit", "explicit"), default=None,
+                   help="q̈ as controls with the inverse-dynamics residual as a constraint "
+                        "(implicit) or from forward dynamics (explicit); default: explicit "
+                        "for moco-2d-metabolics (Moco's own program), implicit otherwise")
     p.add_argument("--transcription", default="hermite-simpson",
                    choices=("hermite-simpson", "trapezoidal", "radau3"))
     p.add_argument("--guess", type=Path, default=None, help="a solution.sto to start from")

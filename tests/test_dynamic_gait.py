@@ -57,7 +57,7 @@ def test_tracking_problem_converges_on_a_coarse_mesh(tracking):
     assert solution.max_constraint_violation < 1e-4
     assert set(solution.objective_terms) == {"state_tracking", "control_effort", "contact"}
     outputs = gait_outputs(gait.layout, solution)
-    assert outputs.skeletal_residual.max() < 1e-5
+    assert outputs.skeletal_residual.max() < 1e-2  # constr_viol_tol 1e-4 x residual scale 100
     # The muscle moments balance inverse dynamics (they are the static problem's input).
     assert np.isfinite(outputs.muscle_moments.to_numpy()).all()
     assert outputs.contact_forces.filter(like="_fy").max().max() > 300  # stance on the floor
@@ -186,14 +186,14 @@ def test_compliant_tendon_tracking_converges_with_tendon_equilibrium(tracking):
 
 
 def test_per_distance_goals_divide_by_a_displacement_parameter():
-    """moco-2d-metabolics: the cost of transport divides by a parameter tied to the centre-of-
-    mass displacement by an endpoint constraint; the guess satisfies it."""
+    """moco-2d-metabolics, implicit program: the cost of transport divides by a parameter tied
+    to the centre-of-mass displacement by an endpoint constraint; the guess satisfies it."""
     from staticdyn.dynamic.gait import displacement_of
     from staticdyn.dynamic.problem import Guess
     from staticdyn.dynamic.problems import complete_guess
     from staticdyn.dynamic.transcription import transcribe
 
-    gait = build_problem("moco-2d-metabolics")
+    gait = build_problem("moco-2d-metabolics", skeletal_dynamics="implicit")
     assert gait.problem.parameter_names == ("displacement",)
     guess = gait.problem.guess
     assert 0.5 < guess.parameters[0] < 0.7  # the reference walks ~0.6 m in the half cycle
@@ -211,3 +211,70 @@ def test_per_distance_goals_divide_by_a_displacement_parameter():
     completed = complete_guess(gait, bare)
     assert completed.parameter_names == ("displacement",)
     assert completed.parameters[0] == pytest.approx(displacement_of(gait.layout, bare))
+
+
+def test_forward_dynamics_zero_the_inverse_dynamics_residual():
+    """Explicit skeletal dynamics: q̈ = M⁻¹(τ − b) puts the node's ID residual at zero."""
+    from staticdyn.dynamic.musculoskeletal import forward_dynamics_function, node_function
+    from staticdyn.model.builtin import load_model
+
+    model = load_model("moco_2d_gait")
+    forward = forward_dynamics_function(model)
+    node, _ = node_function(model, metabolics=None)
+    rng = np.random.default_rng(3)
+    q = np.array([-0.25, 0.4, 0.95, 0.5, -0.1, -0.6, -0.2, 0.1, -0.1, 0.05])
+    qd, a, control = rng.normal(0, 1, 10), rng.uniform(0.01, 1, 18), [0.2]
+    qdd = forward(q, qd, a, a, control, [], [])
+    residual = np.asarray(node(q, qd, qdd, a, a, control, [], [])[0]).ravel()
+    assert np.abs(residual).max() < 1e-8
+    assert np.abs(np.asarray(qdd)).max() > 1.0  # a real motion, not a trivial zero
+
+
+@pytest.mark.parametrize("tendon", ["rigid", "compliant"])
+def test_explicit_dynamics_jacobian_equals_automatic_differentiation(tendon):
+    """The implicit-differentiation Jacobian of the forward dynamics equals CasADi's AD."""
+    import casadi
+
+    from staticdyn.dynamic.gait import gait_dynamics, gait_dynamics_jacobian
+
+    gait = build_problem("moco-2d-metabolics", tendon=tendon)
+    dynamics, given = gait_dynamics(gait.layout), gait_dynamics_jacobian(gait.layout)
+    x = casadi.SX.sym("x", dynamics.size1_in(0))
+    u = casadi.SX.sym("u", dynamics.size1_in(1))
+    p, t = casadi.SX.sym("p", 0), casadi.SX.sym("t")
+    automatic = casadi.Function("automatic", [x, u, p, t], [casadi.jacobian(
+        dynamics(x, u, p, t), casadi.vertcat(x, u, p, t))])
+    guess = gait.problem.guess
+    states = guess.states[7, :x.numel()]
+    controls = guess.controls[7, :u.numel()]
+    ours = np.asarray(given(states, controls, [], 0.1))
+    reference = np.asarray(automatic(states, controls, [], 0.1))
+    assert np.abs(ours - reference).max() <= 1e-12 * np.abs(reference).max()
+    assert gait_dynamics_jacobian(build_problem("moco-2d-tracking").layout) is None
+
+
+def test_metabolics_problem_is_mocos_explicit_program():
+    """moco-2d-metabolics by default is Moco's own NLP: explicit skeletal dynamics (no q̈
+    controls, no residual constraint), unscaled variables, the cost of transport divided by the
+    displacement itself; it converges on a coarse mesh with a zero ID residual."""
+    gait = build_problem("moco-2d-metabolics")
+    problem = gait.problem
+    assert gait.layout.skeletal_dynamics == "explicit"
+    assert not any(name.endswith("/acceleration") for name in problem.control_names)
+    assert problem.path_constraints == () and problem.parameters == ()
+    assert {v.scale for v in (*problem.states, *problem.controls)} == {1.0}
+    # 38 states and 19 controls per node, as Moco's 5757 variables on 50 intervals
+    from staticdyn.dynamic.transcription import transcribe
+
+    assert transcribe(problem, 50).variables.numel() == 5757
+    solution = gait.solve(MESH, progress=False)
+    assert solution.success, solution.message
+    assert set(solution.objective_terms) == {"state_tracking", "control_effort", "met"}
+    outputs = gait_outputs(gait.layout, solution)
+    assert outputs.skeletal_residual.max() < 1e-6
+    implicit = build_problem("moco-2d-metabolics", skeletal_dynamics="implicit")
+    assert "skeletal_dynamics" in [c.name for c in implicit.problem.path_constraints]
+    from staticdyn.errors import DataError
+
+    with pytest.raises(DataError, match="implicit skeletal dynamics only"):
+        build_problem("ap2001-2d", skeletal_dynamics="explicit")

@@ -88,8 +88,12 @@ def load_dynamic(directory: Path, metabolics: str):
     problem_name = str(summary.get("problem", "ap2001-2d"))
     if problem_name not in PROBLEMS:
         problem_name = "ap2001-2d"
+    # Implicit-dynamics solutions carry the q̈ controls (Moco's names).
+    skeletal = summary.get("skeletal_dynamics") or (
+        "implicit" if any(str(c).endswith("/acceleration") for c in table.columns)
+        else "explicit")
     gait = build_problem(problem_name, metabolics=summary.get("metabolics") or metabolics,
-                         tendon=tendon)
+                         tendon=tendon, skeletal_dynamics=skeletal)
     missing = [c for c in gait.layout.state_names + gait.layout.control_names
                if c not in table.columns]
     if missing:

@@ -220,6 +220,33 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
     return cached(model, key, build)
 
 
+def forward_dynamics_function(model: Model, *, path_smoothing: float | None = None,
+                              tendon: str = "rigid") -> casadi.Function:
+    """``casadi.Function`` of the explicit skeletal dynamics q̈ = M(q)⁻¹ (τ_applied − b(q, q̇)).
+
+    The node function's residual is linear in q̈, ID − τ = M(q) q̈ + r(q, q̇, …), so
+    q̈ = −M⁻¹ r(q̈ = 0) with M = ∂residual/∂q̈ (the mass matrix), solved symbolically (sparse
+    QR of the 10 × 10 planar mass matrix). Inputs: the node function's without ``qdd``
+    (q, qd, activation, excitation, actuator_control, normalized_tendon_force,
+    normalized_tendon_force_derivative); output ``qdd`` (n_coordinates,).
+    """
+    key = f"forward_dynamics:{path_smoothing}:{tendon}"
+
+    def build():
+        node, _ = node_function(model, metabolics=None, path_smoothing=path_smoothing,
+                                tendon=tendon)
+        symbols = [SX.sym(node.name_in(i), node.sparsity_in(i)) for i in range(node.n_in())]
+        qdd = symbols[2]
+        residual = node.call(symbols)[0]
+        mass = casadi.jacobian(residual, qdd)
+        at_rest = casadi.substitute(residual, qdd, SX.zeros(qdd.numel()))
+        accelerations = casadi.solve(mass, -at_rest)
+        inputs = symbols[:2] + symbols[3:]
+        return casadi.Function("forward_dynamics", inputs, [accelerations],
+                               [node.name_in(i) for i in (0, 1, 3, 4, 5, 6, 7)], ["qdd"])
+    return cached(model, key, build)
+
+
 def centre_of_mass_function(model: Model) -> casadi.Function:
     """``casadi.Function`` q → model centre of mass (3,) in ground, m."""
     def build():

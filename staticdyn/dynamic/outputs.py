@@ -172,21 +172,25 @@ def forward_simulation(layout: GaitLayout, solution: DynamicSolution, *, method:
     model = layout.model
     problem = solution.problem
     n, m, k = model.n_coordinates, model.n_muscles, len(model.actuators)
-    skeletal = {c.name: c for c in problem.path_constraints}.get("skeletal_dynamics")
-    if skeletal is None:
-        raise ValueError(f"forward_simulation: problem {problem.name!r} has no "
-                         "skeletal_dynamics path constraint")
     x = casadi.SX.sym("x", problem.n_states)
     excitation, control = casadi.SX.sym("e", m), casadi.SX.sym("c", k)
-    qdd = casadi.SX.sym("qdd", n)
-    u = casadi.vertcat(excitation, control, qdd)
-    # The problem's ID residual (ligaments included) is M(q) q̈ + r(q, q̇, q̈ = 0): solve it for
-    # the explicit accelerations, then the problem's own state derivative (activation dynamics).
-    residual = skeletal.function(x, u, casadi.SX(0, 1), 0)
-    mass = casadi.jacobian(residual, qdd)
-    at_rest = casadi.substitute(residual, qdd, casadi.SX.zeros(n))
-    explicit = casadi.solve(mass, -at_rest)
-    xdot = problem.dynamics(x, casadi.vertcat(excitation, control, explicit), casadi.SX(0, 1), 0)
+    if layout.explicit:  # the problem's dynamics are the forward dynamics already
+        xdot = problem.dynamics(x, casadi.vertcat(excitation, control), casadi.SX(0, 1), 0)
+    else:
+        skeletal = {c.name: c for c in problem.path_constraints}.get("skeletal_dynamics")
+        if skeletal is None:
+            raise ValueError(f"forward_simulation: problem {problem.name!r} has no "
+                             "skeletal_dynamics path constraint")
+        qdd = casadi.SX.sym("qdd", n)
+        u = casadi.vertcat(excitation, control, qdd)
+        # The problem's ID residual (ligaments included) is M(q) q̈ + r(q, q̇, q̈ = 0): solve
+        # it for the explicit accelerations, then the problem's own state derivative.
+        residual = skeletal.function(x, u, casadi.SX(0, 1), 0)
+        mass = casadi.jacobian(residual, qdd)
+        at_rest = casadi.substitute(residual, qdd, casadi.SX.zeros(n))
+        explicit = casadi.solve(mass, -at_rest)
+        xdot = problem.dynamics(x, casadi.vertcat(excitation, control, explicit),
+                                casadi.SX(0, 1), 0)
     rhs = casadi.Function("forward_dynamics", [x, excitation, control], [xdot])
     time = solution.time
     controls = solution.controls[list(layout.control_names)].to_numpy()

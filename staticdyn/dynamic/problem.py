@@ -300,6 +300,10 @@ class OptimalControlProblem:
         midpoint values free (like Moco's derivative variables) instead of interpolating them,
         and Radau-3 leaves their value at the initial time to the path constraints instead of
         extrapolating it from the first interval.
+    dynamics_jacobian : optional casadi.Function (x, u, p, t) -> ∂xdot/∂[x; u; p; t]
+        (n_states, n_states + n_controls + n_parameters + 1), used by the transcription's
+        derivatives instead of AD of ``dynamics`` when the problem knows a cheaper form (e.g.
+        implicit differentiation of forward dynamics); it must equal AD's values.
     """
 
     name: str
@@ -314,6 +318,7 @@ class OptimalControlProblem:
     final_time: float | tuple[float, float] = 1.0
     guess: Guess | None = None
     derivative_controls: Sequence[str] = field(default=())
+    dynamics_jacobian: casadi.Function | None = None
 
     def __post_init__(self) -> None:
         for attribute in ("states", "controls", "parameters", "path_constraints", "goals",
@@ -344,6 +349,14 @@ class OptimalControlProblem:
         endpoint_inputs = [("x0", n_x), ("xf", n_x), ("p", n_p), ("t0", 1), ("tf", 1)]
         owner = f"problem {self.name!r}"
         _check_function(self.dynamics, f"{owner}, dynamics", node_inputs, n_x)
+        if self.dynamics_jacobian is not None:
+            jacobian = self.dynamics_jacobian
+            _check_function(jacobian, f"{owner}, dynamics_jacobian", node_inputs)
+            expected = (n_x, n_x + n_u + jacobian.numel_in(2) + 1)
+            if tuple(jacobian.size_out(0)) != expected:
+                raise ValueError(f"{owner}: dynamics_jacobian output is "
+                                 f"{jacobian.size_out(0)}, expected {expected} "
+                                 "(d xdot / d [x; u; p; t])")
         names: list[str] = []
         for constraint in self.path_constraints:
             _check_function(constraint.function, f"{owner}, path constraint "

@@ -27,11 +27,13 @@ import numpy as np
 from staticdyn.dynamic.gait import (
     GaitLayout,
     average_speed_constraint,
+    centre_of_mass_displacement,
     contact_tracking_goal,
     control_effort_goal,
     displacement_of,
     displacement_parameter,
     gait_dynamics,
+    gait_dynamics_jacobian,
     gait_variables,
     half_cycle_symmetry,
     metabolic_goal,
@@ -47,6 +49,15 @@ from staticdyn.model.builtin import load_model
 from staticdyn.motion import normalize_coordinate_columns
 
 PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive", "ap2001-2d")
+
+#: Skeletal dynamics each problem is built with by default (``build_problem``).
+#: moco-2d-metabolics is solved with a quasi-Newton Hessian, as Moco's, and there Moco's own
+#: program (explicit dynamics, unscaled variables, the cost of transport divided by the
+#: displacement) takes IPOPT Moco's path: measured, 50 intervals, 1.39266 in 153 iterations
+#: and 15 s (Moco 1.39272 in 152), against 297 iterations and 24 s for the scaled implicit
+#: program. The exact-Hessian problems are faster implicit (tracking: 45 iterations, 8 s).
+DEFAULT_SKELETAL_DYNAMICS = {"moco-2d-tracking": "implicit", "moco-2d-metabolics": "explicit",
+                             "moco-2d-predictive": "implicit", "ap2001-2d": "implicit"}
 
 # example2DWalking.cpp setStateInfo (degrees for rotations, m for translations)
 MOCO_BOUNDS_DEGREES = {
@@ -119,10 +130,11 @@ def _guess(layout: GaitLayout, time: np.ndarray, values: np.ndarray, speeds: np.
            spline) -> Guess:
     model = layout.model
     n, m = model.n_coordinates, model.n_muscles
-    accelerations = spline.derivative(time, 1)[:, n:2 * n]
     states = np.hstack([values, speeds, np.full((time.size, m), 0.505)])
-    controls = np.hstack([np.full((time.size, m), 0.505),
-                          np.zeros((time.size, len(model.actuators))), accelerations])
+    controls = [np.full((time.size, m), 0.505), np.zeros((time.size, len(model.actuators)))]
+    if not layout.explicit:
+        controls.append(spline.derivative(time, 1)[:, n:2 * n])
+    controls = np.hstack(controls)
     return Guess(time, states, controls, state_names=layout.state_names[:states.shape[1]],
                  control_names=layout.control_names[:controls.shape[1]])
 
@@ -168,7 +180,8 @@ def with_tendon_force_guess(layout: GaitLayout, guess: Guess) -> Guess:
 
 
 def build_problem(name: str, *, guess_solution=None,
-                  metabolics: str = "anderson1999", tendon: str | None = None) -> GaitProblem:
+                  metabolics: str = "anderson1999", tendon: str | None = None,
+                  skeletal_dynamics: str | None = None) -> GaitProblem:
     """One of :data:`PROBLEMS`, as data ready for :func:`staticdyn.dynamic.solve`.
 
     Parameters
@@ -179,28 +192,45 @@ def build_problem(name: str, *, guess_solution=None,
     metabolics : for ``ap2001-2d``, the metabolic model.
     tendon : ``"rigid"`` or ``"compliant"``; default: rigid for Moco's problems (as Moco's
         examples run the model), compliant for ``ap2001-2d`` (as A&P 2001).
+    skeletal_dynamics : ``"implicit"`` or ``"explicit"``; default:
+        :data:`DEFAULT_SKELETAL_DYNAMICS` of the problem. ``ap2001-2d`` is implicit only (its
+        ligament torques enter the residual).
     """
     if name not in PROBLEMS:
         raise DataError(f"unknown problem {name!r}; available: {', '.join(PROBLEMS)}")
+    skeletal_dynamics = skeletal_dynamics or DEFAULT_SKELETAL_DYNAMICS[name]
     if name == "ap2001-2d":
+        if skeletal_dynamics != "implicit":
+            raise DataError("ap2001-2d has implicit skeletal dynamics only (its ligament "
+                            "torques enter the inverse-dynamics residual)")
         return anderson_pandy_problem(metabolics=metabolics, guess_solution=guess_solution,
                                       tendon=tendon or "compliant")
     tendon = tendon or "rigid"
     model = load_model("moco_2d_gait")
-    states, controls, layout = gait_variables(model, moco_bounds(), tendon=tendon)
+    # explicit: Moco's own program (unscaled variables, goals divided by the displacement
+    # itself); implicit: staticdyn's (scaled, the displacement a parameter)
+    moco_program = skeletal_dynamics == "explicit"
+    states, controls, layout = gait_variables(model, moco_bounds(), tendon=tendon,
+                                              skeletal_dynamics=skeletal_dynamics,
+                                              scale_variables=not moco_program)
     trial, reference_time, values, speeds, spline = _reference(model)
     final_time = float(reference_time[-1])  # 0.47008934 s: the filtered table's end (Moco)
     dynamics = gait_dynamics(layout, "de_groote")
-    residual = skeletal_residual(layout)
+    dynamics_jacobian = gait_dynamics_jacobian(layout, "de_groote")
     symmetry = half_cycle_symmetry(
         layout, states, controls, control_names=[f"/forceset/{a.name}" for a in model.actuators],
         free_states=["/jointset/groundPelvis/pelvis_tx/value"])
     guess = _guess(layout, reference_time, values, speeds, spline)
     derivative_controls = _derivative_controls(layout)
-    parameter, definition, displacement = displacement_parameter(layout)
+    if moco_program:
+        parameter = definition = None
+        displacement = centre_of_mass_displacement(layout)
+    else:
+        parameter, definition, displacement = displacement_parameter(layout)
     parameters = []
-    path_constraints = (residual, tendon_equilibrium(layout)) if layout.compliant_tendons \
-        else (residual,)
+    path_constraints = () if layout.explicit else (skeletal_residual(layout),)
+    if layout.compliant_tendons:
+        path_constraints += (tendon_equilibrium(layout),)
     if name == "moco-2d-tracking":
         grf = {group: (trial.external_loads.time, trial.external_loads.force(group))
                for group in CONTACT_GROUPS}
@@ -213,21 +243,23 @@ def build_problem(name: str, *, guess_solution=None,
         goals = (state_tracking_goal(layout, reference_time, spline, 30.0, final_time),
                  control_effort_goal(layout, 0.1),
                  metabolic_goal(layout, 0.1, "bhargava2004", divide_by=displacement))
-        constraints, time_bounds = (symmetry, definition), final_time
-        parameters = [parameter]
+        constraints, time_bounds = (symmetry,), final_time
         description = ("Moco example2DWalkingMetabolics (state 30, effort 0.1, metabolic cost "
                        "of transport 0.1, Bhargava 2004 smoothed)")
     else:
         goals = (control_effort_goal(layout, 10.0, exponent=3, divide_by=displacement),)
-        constraints = (symmetry, average_speed_constraint(layout, 1.2), definition)
-        parameters = [parameter]
+        constraints = (symmetry, average_speed_constraint(layout, 1.2))
         time_bounds = (0.4, 0.6)
         if guess_solution is not None:
             guess = guess_solution.to_guess()
         description = ("Moco example2DWalking prediction (1.2 m/s, effort³ per distance, "
                        "weight 10, free final time)")
+    if definition is not None and name != "moco-2d-tracking":  # the displacement parameter
+        constraints += (definition,)
+        parameters = [parameter]
     if layout.compliant_tendons:
         description += ", compliant tendons"
+    description += f", {skeletal_dynamics} skeletal dynamics"
     guess = with_tendon_force_guess(layout, guess)
     if parameters:
         guess = _with_parameters(guess, {parameter.name: displacement_of(layout, guess)})
@@ -236,7 +268,7 @@ def build_problem(name: str, *, guess_solution=None,
         path_constraints=path_constraints, goals=goals, endpoint_constraints=constraints,
         initial_time=0.0, final_time=time_bounds,
         guess=guess,
-        derivative_controls=derivative_controls)
+        derivative_controls=derivative_controls, dynamics_jacobian=dynamics_jacobian)
     options = LIMITED_MEMORY if name == "moco-2d-metabolics" else ADAPTIVE_BARRIER
     return GaitProblem(name, problem, layout, description, dict(options))
 

@@ -599,22 +599,37 @@ class _NodeFunction:
     together, after eliminating their common subexpressions (e.g. the kinematics and contact
     forces that a skeletal residual and a ground-reaction goal share), and the derivatives'
     common subexpressions are eliminated too: 30-40 % fewer instructions. The Jacobian is by
-    forward mode, as CasADi's own for the mapped functions.
+    forward mode, as CasADi's own for the mapped functions, except for a scalar value.
     """
 
     def __init__(self, functions: Sequence[casadi.Function], sizes: tuple[int, int, int],
-                 free_final_time: bool) -> None:
+                 free_final_time: bool,
+                 jacobians: Sequence[casadi.Function | None] | None = None) -> None:
         self.functions = tuple(functions)
+        # given Jacobian functions (x, u, p, t) -> d value/d [x; u; p; t], per function or None
+        self.jacobians = tuple(jacobians) if jacobians is not None else \
+            (None,) * len(self.functions)
         sx = all(function.is_a("SXFunction") for function in self.functions)
         self.kind = kind = casadi.SX if sx else casadi.MX
         n_x, n_u, n_p = sizes
         self.v = v = kind.sym("v", n_x + n_u + n_p + 1)
         pieces = (v[:n_x], v[n_x: n_x + n_u], v[n_x + n_u: n_x + n_u + n_p], v[-1])
-        outputs = []
-        for function in self.functions:
+        outputs, given = [], []
+        for function, jacobian in zip(self.functions, self.jacobians, strict=True):
             arguments = [casadi.reshape(piece, *function.size_in(i)) if function.numel_in(i)
                          else kind(*function.size_in(i)) for i, piece in enumerate(pieces)]
             outputs.append(casadi.vec(function.call(arguments)[0]))
+            if jacobian is None or kind is not casadi.SX:
+                given.append(None)
+                continue
+            arguments = [piece if jacobian.numel_in(i) else kind(*jacobian.size_in(i))
+                         for i, piece in enumerate(pieces)]
+            block = jacobian.call(arguments)[0]
+            if not jacobian.numel_in(2):  # no parameter input: zero parameter columns
+                block = casadi.horzcat(block[:, :n_x + n_u], kind(block.size1(), n_p),
+                                       block[:, -1])
+            given.append(block)
+        self._outputs, self._given = outputs, given
         self.n_outs = [output.numel() for output in outputs]
         self.offsets = np.cumsum([0, *self.n_outs])
         value = casadi.vertcat(*outputs)
@@ -633,14 +648,34 @@ class _NodeFunction:
         if self._jacobian is None:
             index = self.differentiated.tolist()
             if self.kind is casadi.SX:
-                jacobian = casadi.cse(casadi.jacobian(self.value, self.v[index],
-                                                      {"allow_reverse": False}))
+                # forward mode, as CasADi's own for the mapped functions, except for scalar
+                # values (integrands): one reverse sweep (e.g. 17x cheaper on a state-tracking
+                # integrand through a reference interpolant)
+                options = {} if self.n_out == 1 else {"allow_reverse": False}
+                if any(block is not None for block in self._given):
+                    jacobian = casadi.cse(self._with_given_jacobians(index, options))
+                else:
+                    jacobian = casadi.cse(casadi.jacobian(self.value, self.v[index], options))
             else:  # MX: with respect to the whole symbol, then select
                 jacobian = casadi.jacobian(self.value, self.v)[:, index]
             self._jacobian = (casadi.Function(f"{self.name}_node_jacobian", [self.v],
                                               [self.value, _dense_nonzeros(jacobian)]),
                               jacobian.sparsity())
         return self._jacobian
+
+    def _with_given_jacobians(self, index: list[int], options: dict) -> casadi.SX:
+        """The stacked Jacobian: the given blocks, AD (together) for the other functions."""
+        derived = [k for k, block in enumerate(self._given) if block is None]
+        ad = casadi.jacobian(casadi.vertcat(*[self._outputs[k] for k in derived]),
+                             self.v[index], options) if derived else None
+        rows, start = [], 0
+        for k, block in enumerate(self._given):
+            if block is None:
+                rows.append(ad[start:start + self.n_outs[k], :])
+                start += self.n_outs[k]
+            else:
+                rows.append(block[:, index])
+        return casadi.vertcat(*rows)
 
     @property
     def hessian(self) -> tuple[casadi.Function, casadi.Sparsity]:
@@ -660,12 +695,14 @@ class _NodeFunction:
 
 class _NodeTerm(NamedTuple):
     """A mapped evaluation in the program: ``function`` at the grid ``indices`` (``columns``),
-    stood for by the symbols ``values`` (n_out, count) in the SX program."""
+    stood for by the symbols ``values`` (n_out, count) in the SX program; ``source`` is the
+    problem's function (``function`` may be its SX expansion)."""
 
     function: casadi.Function
     columns: slice
     indices: np.ndarray
     values: casadi.SX
+    source: casadi.Function
 
 
 class _NodeDerivatives:
@@ -697,11 +734,11 @@ class _NodeDerivatives:
         self.w = casadi.SX.sym("w", self.n_w)
         self.terms: list[_NodeTerm] = []
 
-        def stand_in(function, columns, x, u, p, t):
-            function = _as_sx(function, transcription.expand_functions)
+        def stand_in(source, columns, x, u, p, t):
+            function = _as_sx(source, transcription.expand_functions)
             indices = np.arange(n)[columns]
             values = casadi.SX.sym(f"y{len(self.terms)}", function.numel_out(0), indices.size)
-            self.terms.append(_NodeTerm(function, columns, indices, values))
+            self.terms.append(_NodeTerm(function, columns, indices, values, source))
             return values
 
         quadrature = transcription.quadrature
@@ -768,12 +805,22 @@ class _NodeDerivatives:
             groups.setdefault(tuple(self.terms[j].indices.tolist()), []).append(j)
         free = self.transcription.problem.free_final_time
         return [(group, _NodeFunction([self.terms[j].function for j in group], self.sizes,
-                                      free)) for group in groups.values()]
+                                      free, [self._given_jacobian(j) for j in group]))
+                for group in groups.values()]
+
+    def _given_jacobian(self, j: int) -> casadi.Function | None:
+        """The problem's own Jacobian of term j's function (the dynamics'), if it has one."""
+        problem = self.transcription.problem
+        if problem.dynamics_jacobian is not None and \
+                self.terms[j].source is problem.dynamics:
+            return problem.dynamics_jacobian
+        return None
 
     def _single_node(self, j: int) -> _NodeFunction:
         if j not in self._single:
             self._single[j] = _NodeFunction([self.terms[j].function], self.sizes,
-                                            self.transcription.problem.free_final_time)
+                                            self.transcription.problem.free_final_time,
+                                            [self._given_jacobian(j)])
         return self._single[j]
 
     # -- the MX functions for nlpsol --------------------------------------------------------
@@ -796,13 +843,27 @@ class _NodeDerivatives:
                     casadi.repmat(parts.parameters, 1, indices.size), parts.time[:, columns])
             return node_vectors[key]
 
-        result = {"jac_g": self._jacobian_function(x, p, node_vector)}
+        result = {"jac_g": self._jacobian_function(x, p, node_vector),
+                  "grad_f": self._gradient_function(x, p, node_vector)}
         if hessian:
             result["hess_lag"] = self._hessian_function(x, p, node_vector)
         return result
 
     def _jacobian_function(self, x, p, node_vector) -> casadi.Function:
-        g = self.constraints
+        g_value, jacobian_value = self._first_derivatives(self.constraints, x, node_vector)
+        return casadi.Function("nlp_jac_g", [x, p], [g_value, jacobian_value], ["x", "p"],
+                               ["g", "jac_g_x"])
+
+    def _gradient_function(self, x, p, node_vector) -> casadi.Function:
+        f_value, jacobian_value = self._first_derivatives(self.objective, x, node_vector)
+        # dense: CasADi's IPOPT interface copies grad_f_x's nonzeros as the dense gradient
+        return casadi.Function("nlp_grad_f", [x, p], [f_value, casadi.densify(jacobian_value.T)],
+                               ["x", "p"], ["f", "grad_f_x"])
+
+    def _first_derivatives(self, g: casadi.SX, x: casadi.MX, node_vector
+                           ) -> tuple[casadi.MX, casadi.MX]:
+        """Value and Jacobian dg/dw of ``g`` (the constraints or the objective) at ``x``: the
+        program's own derivative plus the mapped node Jacobians through the chain rule."""
         jacobian = casadi.jacobian(g, self.w)
         used = [j for j, term in enumerate(self.terms)
                 if casadi.depends_on(g, casadi.vec(term.values))]
@@ -824,10 +885,10 @@ class _NodeDerivatives:
                                                     matrix[rows, :])
                 values.append(value[start: start + size, :])
         inputs = [self.w] + [self.terms[j].values for group, _ in groups for j in group]
-        assembly = casadi.Function("jac_g_assembly", inputs + symbols, [g, jacobian])
+        assembly = casadi.Function("first_derivative_assembly", inputs + symbols,
+                                   [g, jacobian])
         g_value, jacobian_value = assembly(x, *values, *nonzeros)
-        return casadi.Function("nlp_jac_g", [x, p], [g_value, jacobian_value], ["x", "p"],
-                               ["g", "jac_g_x"])
+        return g_value, jacobian_value
 
     def _hessian_function(self, x, p, node_vector) -> casadi.Function:
         w = self.w
