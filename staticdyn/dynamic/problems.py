@@ -10,10 +10,11 @@ Each reproduces its Moco example's definitions (see docs/moco_2d_walking.md for 
 - ``moco-2d-predictive``: example2DWalking part 2 — average speed 1.2 m/s, effort exponent 3
   divided by displacement (weight 10), final time in [0.4, 0.6] s, guess from tracking.
 
-Differences from Moco, by design: the skeletal dynamics are implicit (q̈ controls plus an
-inverse-dynamics residual) where Moco's examples use explicit forward dynamics, and derivatives
-are exact (CasADi AD, exact Hessian) where Moco uses finite differences and L-BFGS. The
-continuous problems are the same.
+Differences from Moco, by design: tracking and prediction use implicit skeletal dynamics (q̈
+controls plus an inverse-dynamics residual, scaled variables) and the exact Hessian, where
+Moco's examples use explicit forward dynamics, finite differences and L-BFGS; metabolics is
+Moco's own explicit program, with L-BFGS as Moco (:data:`DEFAULT_SKELETAL_DYNAMICS`). Exact
+first derivatives everywhere. The continuous problems are the same.
 """
 
 from __future__ import annotations
@@ -53,9 +54,10 @@ PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive", "ap2
 #: Skeletal dynamics each problem is built with by default (``build_problem``).
 #: moco-2d-metabolics is solved with a quasi-Newton Hessian, as Moco's, and there Moco's own
 #: program (explicit dynamics, unscaled variables, the cost of transport divided by the
-#: displacement) takes IPOPT Moco's path: measured, 50 intervals, 1.39266 in 153 iterations
-#: and 15 s (Moco 1.39272 in 152), against 297 iterations and 24 s for the scaled implicit
-#: program. The exact-Hessian problems are faster implicit (tracking: 45 iterations, 8 s).
+#: displacement) takes IPOPT along Moco's path: measured, 50 intervals, 1.39267 in 164
+#: iterations and 14.9 s (Moco 1.39272 in 152 and 316 s, same run), against 297 iterations and
+#: 24 s for the scaled implicit program. The exact-Hessian problems are faster implicit
+#: (tracking: 45 iterations, 8.8 s).
 DEFAULT_SKELETAL_DYNAMICS = {"moco-2d-tracking": "implicit", "moco-2d-metabolics": "explicit",
                              "moco-2d-predictive": "implicit", "ap2001-2d": "implicit"}
 
@@ -79,8 +81,9 @@ CONTACT_GROUPS = {"Right_GRF": ("contactHeel_r", "contactFront_r"),
 ADAPTIVE_BARRIER = {"mu_strategy": "adaptive"}
 
 #: moco-2d-metabolics: the adaptive barrier with IPOPT's limited-memory (L-BFGS, 6 pairs)
-#: Hessian, as Moco solves it. Measured, 50 intervals: 1.39268 in 297 iterations and 24 s
-#: (Moco 1.39272), against 1.40261 in 297 iterations and 59 s with the exact Hessian: the
+#: Hessian, as Moco solves it. Measured on the implicit program, 50 intervals: 1.39268 in 297
+#: iterations and 24 s (Moco 1.39272), against 1.40261 in 297 iterations and 59 s with the
+#: exact Hessian: the
 #: exact Hessian of the smoothed Bhargava terms is strongly indefinite (inertia corrections in
 #: most iterations), and the quasi-Newton iterations are 2.5 times cheaper. On the tracking
 #: problem the exact Hessian is faster (45 iterations).

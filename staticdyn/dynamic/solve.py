@@ -248,9 +248,10 @@ def solve_transcription(transcription: Transcription, *, guess: Guess | None = N
     ``expand`` converts the whole NLP to SX (unrolls the mapped functions: faster
     evaluations, slower construction and more memory). ``solver_options`` are extra CasADi
     ``nlpsol`` options. ``setup_seconds`` is added to the solution's setup time.
-    ``node_derivatives`` gives IPOPT the constraint Jacobian and the Lagrangian Hessian
-    assembled from per-node derivatives (:meth:`Transcription.derivative_functions`: the same
-    values, 4-7 times cheaper to evaluate); False lets CasADi differentiate the whole NLP, as
+    ``node_derivatives`` gives IPOPT the constraint Jacobian, the objective gradient and the
+    Lagrangian Hessian assembled from per-node derivatives
+    (:meth:`Transcription.derivative_functions`: the same values, 4-7 times cheaper to
+    evaluate); False lets CasADi differentiate the whole NLP, as
     does ``expand``. ``blas_threads`` is the number of threads of CasADi's OpenBLAS (MUMPS's
     dense kernels): its initial count if this solve loads it (CasADi loads it with the first
     IPOPT solver), else a limit during the solve; None leaves it to ``OPENBLAS_NUM_THREADS``.

@@ -35,8 +35,10 @@ program come only from the mapped model functions (defects, quadratures and scal
 in their values, apart from the free final time and endpoint functions), so the Hessian is a
 sum of per-node blocks ∇²(μ · f)(node) with multipliers μ gathered from the constraint and
 objective multipliers, plus a few cheap couplings; each block function is built once
-symbolically and mapped. Same values as CasADi's own derivatives of :meth:`Transcription.nlp`
-up to rounding, at a fraction of the cost.
+symbolically and mapped. The objective gradient is assembled the same way (reverse mode for the
+scalar integrands). A problem's ``dynamics_jacobian``, when given, replaces AD of the dynamics
+in the Jacobian. Same values as CasADi's own derivatives of :meth:`Transcription.nlp` up to
+rounding, at a fraction of the cost.
 """
 
 from __future__ import annotations
@@ -171,8 +173,9 @@ class Transcription:
         return {"x": self.variables, "f": self.objective, "g": self.constraints}
 
     def derivative_functions(self, hessian: bool = True) -> dict[str, casadi.Function]:
-        """The constraint Jacobian and the Lagrangian Hessian assembled from per-node
-        derivatives, as the :func:`casadi.nlpsol` options ``"jac_g"`` and ``"hess_lag"``.
+        """The constraint Jacobian, the objective gradient and the Lagrangian Hessian
+        assembled from per-node derivatives, as the :func:`casadi.nlpsol` options ``"jac_g"``,
+        ``"grad_f"`` and ``"hess_lag"``.
 
         Every model function mapped over the grid (dynamics, path constraints, integrands) is
         differentiated once, symbolically, at one node: its Jacobian and the upper triangle of
