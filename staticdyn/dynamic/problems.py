@@ -83,11 +83,15 @@ ADAPTIVE_BARRIER = {"mu_strategy": "adaptive"}
 #: moco-2d-metabolics: the adaptive barrier with IPOPT's limited-memory (L-BFGS, 6 pairs)
 #: Hessian, as Moco solves it. Measured on the implicit program, 50 intervals: 1.39268 in 297
 #: iterations and 24 s (Moco 1.39272), against 1.40261 in 297 iterations and 59 s with the
-#: exact Hessian: the
-#: exact Hessian of the smoothed Bhargava terms is strongly indefinite (inertia corrections in
-#: most iterations), and the quasi-Newton iterations are 2.5 times cheaper. On the tracking
-#: problem the exact Hessian is faster (45 iterations).
-LIMITED_MEMORY = {"mu_strategy": "adaptive", "hessian_approximation": "limited-memory"}
+#: exact Hessian: the exact Hessian of the smoothed Bhargava terms is strongly indefinite
+#: (inertia corrections in most iterations), and the quasi-Newton iterations are 2.5 times
+#: cheaper. On the tracking problem the exact Hessian is faster (45 iterations).
+#: ``limited_memory_aug_solver`` "extended": the L-BFGS update's low-rank terms are rows and
+#: columns of the factorized KKT matrix instead of Sherman-Morrison corrections, which cost
+#: 2 x 6 extra back-solves per factorization; the same Newton step. Measured on the explicit
+#: program: MUMPS 37 instead of 51 ms per iteration (11.6 s instead of 15.3 s in all).
+LIMITED_MEMORY = {"mu_strategy": "adaptive", "hessian_approximation": "limited-memory",
+                  "limited_memory_aug_solver": "extended"}
 
 
 @dataclass(frozen=True)
