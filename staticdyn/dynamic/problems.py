@@ -54,10 +54,10 @@ PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive", "ap2
 #: Skeletal dynamics each problem is built with by default (``build_problem``).
 #: moco-2d-metabolics is solved with a quasi-Newton Hessian, as Moco's, and there Moco's own
 #: program (explicit dynamics, unscaled variables, the cost of transport divided by the
-#: displacement) takes IPOPT along Moco's path: measured, 50 intervals, 1.39267 in 164
-#: iterations and 14.9 s (Moco 1.39272 in 152 and 316 s, same run), against 297 iterations and
+#: displacement) takes IPOPT along Moco's path: measured, 50 intervals, 1.39266 in 150
+#: iterations and 12.6 s (Moco 1.39272 in 152 and 319 s, same run), against 297 iterations and
 #: 24 s for the scaled implicit program. The exact-Hessian problems are faster implicit
-#: (tracking: 45 iterations, 8.8 s).
+#: (tracking: 45 iterations, 9.2 s).
 DEFAULT_SKELETAL_DYNAMICS = {"moco-2d-tracking": "implicit", "moco-2d-metabolics": "explicit",
                              "moco-2d-predictive": "implicit", "ap2001-2d": "implicit"}
 
