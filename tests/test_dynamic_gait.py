@@ -270,7 +270,11 @@ def test_metabolics_problem_is_mocos_explicit_program():
     solution = gait.solve(MESH, progress=False)
     assert solution.success, solution.message
     assert set(solution.objective_terms) == {"state_tracking", "control_effort", "met"}
-    outputs = gait_outputs(gait.layout, solution)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FutureWarning)  # no casadi values left in the outputs
+        outputs = gait_outputs(gait.layout, solution)
     assert outputs.skeletal_residual.max() < 1e-6
     implicit = build_problem("moco-2d-metabolics", skeletal_dynamics="implicit")
     assert "skeletal_dynamics" in [c.name for c in implicit.problem.path_constraints]

@@ -80,7 +80,8 @@ def gait_outputs(layout: GaitLayout, solution: DynamicSolution,
     model = layout.model
     x = solution.states[list(layout.state_names)].to_numpy()
     u = solution.controls[list(layout.control_names)].to_numpy()
-    arguments = [a_.T for a_ in layout.node_arguments(x.T, u.T)]
+    # (explicit dynamics: q̈ comes back from the forward-dynamics function as a casadi.DM)
+    arguments = [np.asarray(a_, dtype=float).T for a_ in layout.node_arguments(x.T, u.T)]
     q, qd, qdd, a, excitation, control = arguments[:6]
     function, node_layout = node_function(model, metabolics=metabolics, tendon=layout.tendon)
     (residual, force, moments, contact, rate, _, _, fiber_length, fiber_velocity,
