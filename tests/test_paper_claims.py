@@ -30,14 +30,14 @@ def test_dynamic_solution_converged(comparison):
 
 
 def test_static_solutions_meet_the_dynamic_muscle_moments(comparison):
-    # measured: 6e-14 N m (ideal), 4e-14 N m (FLV); full: 6e-14, 5e-14
+    # measured: 4e-14 N m (ideal), 5e-14 N m (FLV); full: 4e-14, 4e-14
     assert comparison.summary["static_ideal"]["max_moment_residual"] <= 1e-6
     assert comparison.summary["static_flv"]["max_moment_residual"] <= 1e-6
 
 
 def test_static_and_dynamic_muscle_forces_are_close(comparison):
     table = comparison.muscle_table
-    # measured mean RMS/F0: 0.053 (ideal), 0.045 (FLV); full: 0.059, 0.050; A&P: "remarkably
+    # measured mean RMS/F0: 0.053 (ideal), 0.044 (FLV); full: 0.057, 0.048; A&P: "remarkably
     # similar"
     assert table["rms_over_f0_ideal"].mean() < 0.10
     assert table["rms_over_f0_flv"].mean() < 0.10
@@ -50,15 +50,15 @@ def test_muscle_physiology_matters_less_than_static_vs_dynamic(comparison):
     between = np.mean(np.sqrt(np.mean(((flv - ideal).to_numpy() / f0) ** 2, axis=0)))
     table = comparison.muscle_table
     # A&P: FLV and ideal static solutions differ less than either differs from the dynamic one.
-    # measured: 0.020 F0 between them against 0.045 / 0.053; full: 0.019 against 0.050 / 0.059
+    # measured: 0.019 F0 between them against 0.044 / 0.053; full: 0.018 against 0.048 / 0.057
     assert between < table["rms_over_f0_ideal"].mean()
     assert between < table["rms_over_f0_flv"].mean()
 
 
 def test_contact_force_peaks_of_static_and_dynamic_agree(comparison):
     peaks = comparison.summary["contact_peak_bw"]
-    # measured |static − dynamic| peak (ideal / FLV): hip 0.31 / 0.27, knee 0.23 / 0.76, ankle
-    # 0.18 / 0.17 BW; full: hip 0.26 / 0.24, knee 0.21 / 0.54, ankle 0.16 / 0.16 BW. Static
+    # measured |static − dynamic| peak (ideal / FLV): hip 0.30 / 0.26, knee 0.22 / 0.79, ankle
+    # 0.17 / 0.17 BW; full: hip 0.27 / 0.23, knee 0.37 / 0.81, ankle 0.18 / 0.17 BW. Static
     # above dynamic at the knee, as A&P found (≈ 0.5 BW).
     for joint in ("hip", "knee", "ankle"):
         for label in ("ideal", "flv"):
@@ -69,8 +69,8 @@ def test_contact_force_peaks_of_static_and_dynamic_agree(comparison):
 
 def test_dynamic_optimization_costs_far_more_than_static(comparison):
     timing = comparison.timing_table["solve_seconds"]
-    # A&P: >= 1000x. Measured: 39 500x against the ideal static solution, 614x against the FLV
+    # A&P: >= 1000x. Measured: 26 900x against the ideal static solution, 456x against the FLV
     # solution with tendon compliance (QP iterated with the fiber equilibrium, 0.12 s for 172
-    # frames; dynamic 74 s); full: 90 000x and 2000x (dynamic 174 s).
+    # frames; dynamic 54 s); full: 95 000x and 1380x (dynamic 156 s).
     assert timing["dynamic"] / timing["ideal"] > 100
     assert comparison.summary["cost_ratio"] > 100
