@@ -55,8 +55,8 @@ PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive", "ap2
 #: moco-2d-metabolics is solved with a quasi-Newton Hessian, as Moco's, and there Moco's own
 #: program (explicit dynamics, unscaled variables, the cost of transport divided by the
 #: displacement) takes IPOPT along Moco's path: measured, 50 intervals, 1.39266 in 150
-#: iterations and 12.6 s (Moco 1.39272 in 152 and 319 s, same run), against 297 iterations and
-#: 24 s for the scaled implicit program. The exact-Hessian problems are faster implicit
+#: iterations and 12.6 s (Moco 1.39272 in 152 and 319 s, same run), against 280 iterations and
+#: 17.5 s for the scaled implicit program. The exact-Hessian problems are faster implicit
 #: (tracking: 45 iterations, 9.2 s).
 DEFAULT_SKELETAL_DYNAMICS = {"moco-2d-tracking": "implicit", "moco-2d-metabolics": "explicit",
                              "moco-2d-predictive": "implicit", "ap2001-2d": "implicit"}
@@ -81,11 +81,12 @@ CONTACT_GROUPS = {"Right_GRF": ("contactHeel_r", "contactFront_r"),
 ADAPTIVE_BARRIER = {"mu_strategy": "adaptive"}
 
 #: moco-2d-metabolics: the adaptive barrier with IPOPT's limited-memory (L-BFGS, 6 pairs)
-#: Hessian, as Moco solves it. Measured on the implicit program, 50 intervals: 1.39268 in 297
-#: iterations and 24 s (Moco 1.39272), against 1.40261 in 297 iterations and 59 s with the
-#: exact Hessian: the exact Hessian of the smoothed Bhargava terms is strongly indefinite
-#: (inertia corrections in most iterations), and the quasi-Newton iterations are 2.5 times
-#: cheaper. On the tracking problem the exact Hessian is faster (45 iterations).
+#: Hessian, as Moco solves it. Measured on the implicit program, 50 intervals (before the
+#: extended augmented system): 1.39268 in 297 iterations and 24 s (Moco 1.39272), against
+#: 1.40261 in 297 iterations and 59 s with the exact Hessian: the exact Hessian of the
+#: smoothed Bhargava terms is strongly indefinite (inertia corrections in most iterations),
+#: and the quasi-Newton iterations are 2.5 times cheaper. On the tracking problem the exact
+#: Hessian is faster (45 iterations).
 #: ``limited_memory_aug_solver`` "extended": the L-BFGS update's low-rank terms are rows and
 #: columns of the factorized KKT matrix instead of Sherman-Morrison corrections, which cost
 #: 2 x 6 extra back-solves per factorization; the same Newton step. Measured on the explicit
