@@ -133,7 +133,8 @@ def command_dynamic(args: argparse.Namespace) -> int:
                                         progress=not args.quiet)
     gait = build_problem(args.problem, guess_solution=guess_solution,
                          metabolics=args.metabolics, tendon=args.tendon,
-                         skeletal_dynamics=args.skeletal_dynamics)
+                         skeletal_dynamics=args.skeletal_dynamics,
+                         initial_joint_states=args.initial_joint_states)
     guess = None
     if args.guess is not None:
         from staticdyn.dynamic.problem import Guess
@@ -169,6 +170,8 @@ def command_dynamic(args: argparse.Namespace) -> int:
             "final_time": solution.final_time, "tendon": gait.layout.tendon,
             "skeletal_dynamics": gait.layout.skeletal_dynamics,
             "metabolics": args.metabolics if args.problem == "ap2001-2d" else None,
+            "initial_joint_states": args.initial_joint_states if args.problem == "ap2001-2d"
+            else None,
             "parameters": solution.parameters,
             "max_skeletal_residual": float(outputs.skeletal_residual.max()),
         }
@@ -280,6 +283,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="q̈ as controls with the inverse-dynamics residual as a constraint "
                         "(implicit) or from forward dynamics (explicit); default: explicit "
                         "for moco-2d-metabolics (Moco's own program), implicit otherwise")
+    p.add_argument("--initial-joint-states", choices=("reference", "free"), default="reference",
+                   help="ap2001-2d: hip, knee, ankle and lumbar angles and velocities at t = 0 "
+                        "fixed to the reference gait (A&P's protocol, default) or free")
     p.add_argument("--transcription", default="hermite-simpson",
                    choices=("hermite-simpson", "trapezoidal", "radau3"))
     p.add_argument("--guess", type=Path, default=None, help="a solution.sto to start from")

@@ -282,3 +282,19 @@ def test_metabolics_problem_is_mocos_explicit_program():
 
     with pytest.raises(DataError, match="implicit skeletal dynamics only"):
         build_problem("ap2001-2d", skeletal_dynamics="explicit")
+
+
+def test_ap2001_initial_joint_states_fixed_or_free():
+    """A&P fixed the initial joint angles and velocities to averaged data (default);
+    ``initial_joint_states="free"`` leaves them to the optimizer. The pelvis is free in both."""
+    hip = "/jointset/hip_r/hip_flexion_r/value"
+    pelvis = "/jointset/groundPelvis/pelvis_tilt/value"
+    for choice, fixed in (("reference", True), ("free", False)):
+        states = {v.name: v for v in build_problem(
+            "ap2001-2d", tendon="rigid", initial_joint_states=choice).problem.states}
+        def is_fixed(variable):
+            return variable.initial_lower is not None and \
+                bool(variable.initial_lower == variable.initial_upper)
+
+        assert is_fixed(states[hip]) is fixed, choice
+        assert not is_fixed(states[pelvis])

@@ -93,7 +93,8 @@ def load_dynamic(directory: Path, metabolics: str):
         "implicit" if any(str(c).endswith("/acceleration") for c in table.columns)
         else "explicit")
     gait = build_problem(problem_name, metabolics=summary.get("metabolics") or metabolics,
-                         tendon=tendon, skeletal_dynamics=skeletal)
+                         tendon=tendon, skeletal_dynamics=skeletal,
+                         initial_joint_states=summary.get("initial_joint_states") or "reference")
     missing = [c for c in gait.layout.state_names + gait.layout.control_names
                if c not in table.columns]
     if missing:

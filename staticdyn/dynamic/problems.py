@@ -189,7 +189,8 @@ def with_tendon_force_guess(layout: GaitLayout, guess: Guess) -> Guess:
 
 def build_problem(name: str, *, guess_solution=None,
                   metabolics: str = "anderson1999", tendon: str | None = None,
-                  skeletal_dynamics: str | None = None) -> GaitProblem:
+                  skeletal_dynamics: str | None = None,
+                  initial_joint_states: str = "reference") -> GaitProblem:
     """One of :data:`PROBLEMS`, as data ready for :func:`staticdyn.dynamic.solve`.
 
     Parameters
@@ -203,6 +204,8 @@ def build_problem(name: str, *, guess_solution=None,
     skeletal_dynamics : ``"implicit"`` or ``"explicit"``; default:
         :data:`DEFAULT_SKELETAL_DYNAMICS` of the problem. ``ap2001-2d`` is implicit only (its
         ligament torques enter the residual).
+    initial_joint_states : for ``ap2001-2d``, ``"reference"`` (A&P's: fixed to the reference
+        gait) or ``"free"`` (see :func:`anderson_pandy_problem`).
     """
     if name not in PROBLEMS:
         raise DataError(f"unknown problem {name!r}; available: {', '.join(PROBLEMS)}")
@@ -212,7 +215,8 @@ def build_problem(name: str, *, guess_solution=None,
             raise DataError("ap2001-2d has implicit skeletal dynamics only (its ligament "
                             "torques enter the inverse-dynamics residual)")
         return anderson_pandy_problem(metabolics=metabolics, guess_solution=guess_solution,
-                                      tendon=tendon or "compliant")
+                                      tendon=tendon or "compliant",
+                                      initial_joint_states=initial_joint_states)
     tendon = tendon or "rigid"
     model = load_model("moco_2d_gait")
     # explicit: Moco's own program (unscaled variables, goals divided by the displacement
