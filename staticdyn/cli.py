@@ -280,9 +280,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="tendon model (default: rigid for Moco's problems, compliant for "
                         "ap2001-2d)")
     p.add_argument("--skeletal-dynamics", choices=("implicit", "explicit"), default=None,
-                   help="q̈ as controls with the inverse-dynamics residual as a constraint "
-                        "(implicit) or from forward dynamics (explicit); default: explicit "
-                        "for moco-2d-metabolics (Moco's own program), implicit otherwise")
+                   help="q̈ as controls with the inverse-dynamics residual as a constraint, "
+                        "scaled variables (implicit), or Moco's own program: q̈ from forward "
+                        "dynamics, unscaled variables, goals divided by the displacement "
+                        "itself (explicit); default: explicit for moco-2d-metabolics, "
+                        "implicit otherwise")
     p.add_argument("--initial-joint-states", choices=("reference", "free"), default="reference",
                    help="ap2001-2d: hip, knee, ankle and lumbar angles and velocities at t = 0 "
                         "fixed to the reference gait (A&P's protocol, default) or free")

@@ -347,3 +347,106 @@ def test_fifty_interval_solve_is_fast_and_reports_its_timing():
     assert solution.success and time.perf_counter() - start < 5.0
     assert 0 < solution.solve_seconds and 0 < solution.setup_seconds
     assert solution.iterations > 0
+
+
+# -- the derivatives IPOPT receives ------------------------------------------------------------
+def _derivative_errors(problem: OptimalControlProblem, mesh: int, method: str,
+                       hessian: bool = True) -> dict[str, float]:
+    """Max |ours − CasADi's| / max |CasADi's| of the assembled jac_g, grad_f (and hess_lag)
+    against CasADi's own derivatives of the NLP, at a perturbed guess."""
+    transcription = transcribe(problem, mesh, method)
+    nlp = transcription.nlp()
+    x = nlp["x"]
+    functions = transcription.derivative_functions(hessian=hessian)
+    rng = np.random.default_rng(0)
+    lower, upper = transcription.variable_lower, transcription.variable_upper
+    w0 = transcription.initial_guess()
+    spread = np.where(np.isfinite(upper - lower), np.minimum(upper - lower, 1.0), 1.0)
+    w = np.clip(w0 + 0.05 * rng.normal(size=w0.size) * spread, lower, upper)
+
+    def error(ours, reference):
+        ours, reference = casadi.DM(ours).full(), casadi.DM(reference).full()
+        return float(np.abs(ours - reference).max() / max(np.abs(reference).max(), 1e-300))
+
+    reference = casadi.Function("reference", [x], [casadi.jacobian(nlp["g"], x),
+                                                   casadi.gradient(nlp["f"], x)])(w)
+    gradient = functions["grad_f"](w, [])[1]
+    assert gradient.shape == (w.size, 1) and functions["grad_f"].sparsity_out(1).is_dense()
+    errors = {"jac_g": error(functions["jac_g"](w, [])[1], reference[0]),
+              "grad_f": error(gradient, reference[1])}
+    if hessian:
+        sigma, lam = 0.7, rng.normal(size=transcription.constraints.numel())
+        lf, lg = casadi.MX.sym("lf"), casadi.MX.sym("lg", lam.size)
+        exact = casadi.Function("exact", [x, lf, lg], [casadi.triu(casadi.hessian(
+            lf * nlp["f"] + casadi.dot(lg, nlp["g"]), x)[0])])(w, sigma, lam)
+        errors["hess_lag"] = error(functions["hess_lag"](w, [], sigma, lam), exact)
+    return errors
+
+
+def _toy_with_given_jacobian(parameter_input: bool, free_final_time: bool,
+                             scale: float = 1.0) -> OptimalControlProblem:
+    """Dynamics depending on x, u, t (and p when ``parameter_input``), a given Jacobian
+    (``scale`` ≠ 1 makes it wrong), a parameter, a path constraint, a time-dependent goal."""
+    sx = casadi.SX
+    x, u, t = sx.sym("x", 2), sx.sym("u", 1), sx.sym("t")
+    p = sx.sym("p", 1 if parameter_input else 0)
+    gain = p[0] if parameter_input else 1.3
+    xdot = casadi.vertcat(x[1] * casadi.cos(t) * gain, u[0] * gain - x[0] ** 2 * casadi.sin(3 * t))
+    dynamics = casadi.Function("dynamics", [x, u, p, t], [xdot])
+    jacobian = casadi.Function("dynamics_jacobian", [x, u, p, t],
+                               [scale * casadi.jacobian(xdot, casadi.vertcat(x, u, p, t))])
+    q = sx.sym("p", 1)
+    effort = casadi.Function("effort", [x, u, q, t],
+                             [u[0] ** 2 + casadi.sin(t) * x[0] ** 2 + q[0]])
+    path = casadi.Function("path", [x, u, q, t], [x[0] * u[0] + t])
+    x0, xf, tf = sx.sym("x0", 2), sx.sym("xf", 2), sx.sym("tf")
+    goals = [IntegralGoal("effort", effort)]
+    if free_final_time:
+        goals.append(EndpointGoal("terminal", casadi.Function(
+            "terminal", [x0, xf, q, sx.sym("t0"), tf], [tf * xf[0] ** 2])))
+    return OptimalControlProblem(
+        "toy", [Variable("a", -10, 10, 0, 0, scale=3.0), Variable("b", -10, 10, scale=0.5)],
+        [Variable("f", -50, 50, scale=7.0)], [Variable("k", 0.5, 3.0, scale=2.0)], dynamics,
+        goals=goals, path_constraints=[PathConstraint("path", path, -100, 100)],
+        final_time=(0.5, 3.0) if free_final_time else 1.5, dynamics_jacobian=jacobian,
+        guess=Guess(np.array([0.0, 1.0]), np.array([[0.1, 0.2], [0.5, -0.3]]),
+                    np.array([[1.0], [2.0]]), np.array([1.7])))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("parameter_input, free_final_time",
+                         [(True, True), (False, True), (True, False)])
+def test_assembled_derivatives_equal_casadis_with_a_given_dynamics_jacobian(
+        method, parameter_input, free_final_time):
+    problem = _toy_with_given_jacobian(parameter_input, free_final_time)
+    for name, value in _derivative_errors(problem, 4, method).items():
+        assert value < 1e-12, (name, value)
+    # the check sees a wrong given Jacobian
+    wrong = _toy_with_given_jacobian(parameter_input, free_final_time, scale=1.0001)
+    assert _derivative_errors(wrong, 4, method, hessian=False)["jac_g"] > 1e-6
+
+
+def test_a_given_dynamics_jacobian_must_take_the_parameters_the_dynamics_take():
+    problem = _toy_with_given_jacobian(True, False)
+    sx = casadi.SX
+    x, u, p, t = sx.sym("x", 2), sx.sym("u", 1), sx.sym("p", 0), sx.sym("t")
+    without = casadi.Function("no_p", [x, u, p, t], [sx.zeros(2, 4)])
+    with pytest.raises(ValueError, match="parameters"):
+        OptimalControlProblem(problem.name, problem.states, problem.controls,
+                              problem.parameters, problem.dynamics,
+                              dynamics_jacobian=without)
+
+
+@pytest.mark.parametrize("name, skeletal, tendon, method, hessian", [
+    ("moco-2d-metabolics", "explicit", "rigid", "hermite-simpson", False),
+    ("moco-2d-metabolics", "explicit", "compliant", "trapezoidal", False),
+    ("moco-2d-metabolics", "implicit", "rigid", "radau3", False),
+    ("moco-2d-predictive", "implicit", "rigid", "hermite-simpson", True),
+])
+def test_assembled_derivatives_equal_casadis_on_the_gait_problems(name, skeletal, tendon,
+                                                                  method, hessian):
+    from staticdyn.dynamic.problems import build_problem
+
+    problem = build_problem(name, skeletal_dynamics=skeletal, tendon=tendon).problem
+    for key, value in _derivative_errors(problem, 3, method, hessian).items():
+        assert value < 1e-10, (key, value)

@@ -88,10 +88,11 @@ def load_dynamic(directory: Path, metabolics: str):
     problem_name = str(summary.get("problem", "ap2001-2d"))
     if problem_name not in PROBLEMS:
         problem_name = "ap2001-2d"
-    # Implicit-dynamics solutions carry the q̈ controls (Moco's names).
+    # Implicit-dynamics solutions carry the q̈ controls (Moco's names); only Moco's problems
+    # have an explicit program (without it the missing-columns error below names the file).
     skeletal = summary.get("skeletal_dynamics") or (
-        "implicit" if any(str(c).endswith("/acceleration") for c in table.columns)
-        else "explicit")
+        "explicit" if problem_name.startswith("moco-") and not any(
+            str(c).endswith("/acceleration") for c in table.columns) else "implicit")
     gait = build_problem(problem_name, metabolics=summary.get("metabolics") or metabolics,
                          tendon=tendon, skeletal_dynamics=skeletal,
                          initial_joint_states=summary.get("initial_joint_states") or "reference")
@@ -100,8 +101,10 @@ def load_dynamic(directory: Path, metabolics: str):
     if missing:
         from staticdyn.errors import DataError
 
+        hint = "" if summary else (f"; no summary.json beside it, so it was read as a solution of "
+                                   f"{problem_name} ({skeletal} skeletal dynamics)")
         raise DataError(f"{directory / 'solution.sto'}: not a moco_2d_gait solution; missing "
-                        f"columns {missing[:4]}")
+                        f"columns {missing[:4]}{hint}")
     solution = types.SimpleNamespace(
         problem=gait.problem,
         time=table["time"].to_numpy(), states=table[list(gait.layout.state_names)],

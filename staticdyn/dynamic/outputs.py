@@ -32,7 +32,10 @@ class GaitOutputs:
     metabolic_rate : Series W (whole body, basal included).
     skeletal_residual : Series, max |ID residual| per node (N m or N): the problem's own
         skeletal-dynamics residual (ligament torques included) when the solution carries its
-        problem, else the model's (muscles, actuators, contact).
+        problem, else the model's (muscles, actuators, contact). With explicit skeletal
+        dynamics q̈ is the forward dynamics, so this is zero up to rounding by construction:
+        a consistency check of the outputs, not of the solve (whose accuracy is in the
+        dynamics defects).
     normalized_fiber_lengths, normalized_fiber_velocities : DataFrames, muscle-name columns
         (l_M/l_opt; v_M/(v_max l_opt)).
     tendon_equilibrium_residual : Series, max |fiber-tendon force balance| per node (units of

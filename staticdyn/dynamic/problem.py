@@ -303,7 +303,9 @@ class OptimalControlProblem:
     dynamics_jacobian : optional casadi.Function (x, u, p, t) -> ∂xdot/∂[x; u; p; t]
         (n_states, n_states + n_controls + n_parameters + 1), used by the transcription's
         derivatives instead of AD of ``dynamics`` when the problem knows a cheaper form (e.g.
-        implicit differentiation of forward dynamics); it must equal AD's values.
+        implicit differentiation of forward dynamics); it must equal AD's values. SX functions
+        only (an MX dynamics is differentiated by AD). Without a parameter input, its
+        parameter columns are zero (the dynamics must not take parameters then).
     """
 
     name: str
@@ -352,6 +354,9 @@ class OptimalControlProblem:
         if self.dynamics_jacobian is not None:
             jacobian = self.dynamics_jacobian
             _check_function(jacobian, f"{owner}, dynamics_jacobian", node_inputs)
+            if jacobian.numel_in(2) == 0 and self.dynamics.numel_in(2) > 0:
+                raise ValueError(f"{owner}: dynamics_jacobian takes no parameters but the "
+                                 "dynamics do; it must differentiate with respect to them")
             expected = (n_x, n_x + n_u + jacobian.numel_in(2) + 1)
             if tuple(jacobian.size_out(0)) != expected:
                 raise ValueError(f"{owner}: dynamics_jacobian output is "

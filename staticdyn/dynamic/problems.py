@@ -54,10 +54,12 @@ PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive", "ap2
 #: Skeletal dynamics each problem is built with by default (``build_problem``).
 #: moco-2d-metabolics is solved with a quasi-Newton Hessian, as Moco's, and there Moco's own
 #: program (explicit dynamics, unscaled variables, the cost of transport divided by the
-#: displacement) takes IPOPT along Moco's path: measured, 50 intervals, 1.39266 in 150
-#: iterations and 12.6 s (Moco 1.39272 in 152 and 319 s, same run), against 280 iterations and
-#: 17.5 s for the scaled implicit program. The exact-Hessian problems are faster implicit
-#: (tracking: 45 iterations, 9.2 s).
+#: displacement) takes IPOPT to Moco's optimum in a similar number of iterations: measured, 50
+#: intervals, 1.39266 in 150 iterations (138-178 as rounding-level settings change) and 12.6 s
+#: (Moco 1.39272 in 152 and 319 s, same run), against 280 iterations and 17.5 s for the scaled
+#: implicit program. With the exact Hessian the two are about as fast (tracking implicit: 45
+#: iterations, 9.2 s; explicit: 33 iterations, 10.9 s on a loaded machine), and the implicit
+#: program's Hessian is the cheaper one.
 DEFAULT_SKELETAL_DYNAMICS = {"moco-2d-tracking": "implicit", "moco-2d-metabolics": "explicit",
                              "moco-2d-predictive": "implicit", "ap2001-2d": "implicit"}
 
@@ -202,7 +204,11 @@ def build_problem(name: str, *, guess_solution=None,
     tendon : ``"rigid"`` or ``"compliant"``; default: rigid for Moco's problems (as Moco's
         examples run the model), compliant for ``ap2001-2d`` (as A&P 2001).
     skeletal_dynamics : ``"implicit"`` or ``"explicit"``; default:
-        :data:`DEFAULT_SKELETAL_DYNAMICS` of the problem. ``ap2001-2d`` is implicit only (its
+        :data:`DEFAULT_SKELETAL_DYNAMICS` of the problem. ``"explicit"`` builds Moco's own
+        program: q̈ from forward dynamics, and also unscaled variables (Moco's
+        ``scale_variables_using_bounds`` false) and per-distance goals divided by the
+        displacement itself; ``"implicit"``: q̈ controls with the inverse-dynamics residual,
+        scaled variables, the displacement as a parameter. ``ap2001-2d`` is implicit only (its
         ligament torques enter the residual).
     initial_joint_states : for ``ap2001-2d``, ``"reference"`` (A&P's: fixed to the reference
         gait) or ``"free"`` (see :func:`anderson_pandy_problem`).

@@ -35,10 +35,10 @@ program come only from the mapped model functions (defects, quadratures and scal
 in their values, apart from the free final time and endpoint functions), so the Hessian is a
 sum of per-node blocks ∇²(μ · f)(node) with multipliers μ gathered from the constraint and
 objective multipliers, plus a few cheap couplings; each block function is built once
-symbolically and mapped. The objective gradient is assembled the same way (reverse mode for the
-scalar integrands). A problem's ``dynamics_jacobian``, when given, replaces AD of the dynamics
-in the Jacobian. Same values as CasADi's own derivatives of :meth:`Transcription.nlp` up to
-rounding, at a fraction of the cost.
+symbolically and mapped. The objective gradient is assembled the same way. A problem's
+``dynamics_jacobian``, when given, replaces AD of the dynamics in the Jacobian. Same values as
+CasADi's own derivatives of :meth:`Transcription.nlp` up to rounding, at a fraction of the
+cost.
 """
 
 from __future__ import annotations
@@ -651,9 +651,10 @@ class _NodeFunction:
         if self._jacobian is None:
             index = self.differentiated.tolist()
             if self.kind is casadi.SX:
-                # forward mode, as CasADi's own for the mapped functions, except for scalar
-                # values (integrands): one reverse sweep (e.g. 17x cheaper on a state-tracking
-                # integrand through a reference interpolant)
+                # forward mode, as CasADi's own for the mapped functions, except for a lone
+                # scalar value (one integrand at its nodes, e.g. the predictive effort): one
+                # reverse sweep. Integrands at the same nodes are stacked (several outputs) and
+                # stay forward (reverse would save ~1 ms per gradient on moco-2d-metabolics).
                 options = {} if self.n_out == 1 else {"allow_reverse": False}
                 if any(block is not None for block in self._given):
                     jacobian = self._with_given_jacobians(index, options)
