@@ -24,6 +24,7 @@ from staticdyn.dynamic.musculoskeletal import (
     centre_of_mass_function,
     forward_dynamics_function,
     node_function,
+    solve_for_accelerations,
 )
 from staticdyn.dynamic.problem import (
     EndpointConstraint,
@@ -252,11 +253,8 @@ def gait_dynamics_jacobian(layout: GaitLayout, activation: str = "de_groote"
     node, _ = node_function(model, metabolics=None, tendon=layout.tendon)
     residual = node(q, qd, qdd, a, excitation, control, layout.tendon_forces(x),
                     layout.tendon_force_derivatives(u))[0]
-    mass = casadi.jacobian(residual, qdd)
-    at_rest = casadi.substitute(residual, qdd, SX.zeros(model.n_coordinates))
-    solved = casadi.solve(mass, casadi.horzcat(
-        -at_rest, -casadi.jacobian(residual, v, {"allow_reverse": False})))
-    accelerations, acceleration_jacobian = solved[:, 0], solved[:, 1:]
+    accelerations, acceleration_jacobian = solve_for_accelerations(
+        residual, qdd, -casadi.jacobian(residual, v, {"allow_reverse": False}))
     xdot = _state_derivative(layout, x, u, qdd, activation)
     jacobian = casadi.jacobian(xdot, v) + casadi.mtimes(casadi.jacobian(xdot, qdd),
                                                         acceleration_jacobian)

@@ -220,6 +220,18 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
     return cached(model, key, build)
 
 
+def solve_for_accelerations(residual, qdd, right_hand_sides=None):
+    """q̈ from a residual linear in q̈, r = M(q) q̈ + r(q̈ = 0) = 0: q̈ = −M⁻¹ r(q̈ = 0), with
+    M = ∂r/∂q̈ (SX). ``right_hand_sides`` (n_coordinates × k), when given, are solved with the
+    same factorization of M: returns (q̈, M⁻¹ right_hand_sides)."""
+    mass = casadi.jacobian(residual, qdd)
+    at_rest = casadi.substitute(residual, qdd, SX.zeros(qdd.numel()))
+    if right_hand_sides is None:
+        return casadi.solve(mass, -at_rest)
+    solved = casadi.solve(mass, casadi.horzcat(-at_rest, right_hand_sides))
+    return solved[:, 0], solved[:, 1:]
+
+
 def forward_dynamics_function(model: Model, *, path_smoothing: float | None = None,
                               tendon: str = "rigid") -> casadi.Function:
     """``casadi.Function`` of the explicit skeletal dynamics q̈ = M(q)⁻¹ (τ_applied − b(q, q̇)).
@@ -238,9 +250,7 @@ def forward_dynamics_function(model: Model, *, path_smoothing: float | None = No
         symbols = [SX.sym(node.name_in(i), node.sparsity_in(i)) for i in range(node.n_in())]
         qdd = symbols[2]
         residual = node.call(symbols)[0]
-        mass = casadi.jacobian(residual, qdd)
-        at_rest = casadi.substitute(residual, qdd, SX.zeros(qdd.numel()))
-        accelerations = casadi.solve(mass, -at_rest)
+        accelerations = solve_for_accelerations(residual, qdd)
         inputs = symbols[:2] + symbols[3:]
         return casadi.Function("forward_dynamics", inputs, [accelerations],
                                [node.name_in(i) for i in (0, 1, 3, 4, 5, 6, 7)], ["qdd"])

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from staticdyn.dynamic.gait import GaitLayout, _mirror, coordinate_paths
-from staticdyn.dynamic.musculoskeletal import node_function
+from staticdyn.dynamic.musculoskeletal import node_function, solve_for_accelerations
 from staticdyn.dynamic.solution import DynamicSolution
 from staticdyn.model.multibody import evaluate_frames
 
@@ -190,9 +190,7 @@ def forward_simulation(layout: GaitLayout, solution: DynamicSolution, *, method:
         # The problem's ID residual (ligaments included) is M(q) q̈ + r(q, q̇, q̈ = 0): solve
         # it for the explicit accelerations, then the problem's own state derivative.
         residual = skeletal.function(x, u, casadi.SX(0, 1), 0)
-        mass = casadi.jacobian(residual, qdd)
-        at_rest = casadi.substitute(residual, qdd, casadi.SX.zeros(n))
-        explicit = casadi.solve(mass, -at_rest)
+        explicit = solve_for_accelerations(residual, qdd)
         xdot = problem.dynamics(x, casadi.vertcat(excitation, control, explicit),
                                 casadi.SX(0, 1), 0)
     rhs = casadi.Function("forward_dynamics", [x, excitation, control], [xdot])

@@ -240,10 +240,10 @@ def build_problem(name: str, *, guess_solution=None,
         free_states=["/jointset/groundPelvis/pelvis_tx/value"])
     guess = _guess(layout, reference_time, values, speeds, spline)
     derivative_controls = _derivative_controls(layout)
-    if moco_program:
-        parameter = definition = None
+    parameter = definition = displacement = None  # tracking has no per-distance goal
+    if name != "moco-2d-tracking" and moco_program:
         displacement = centre_of_mass_displacement(layout)
-    else:
+    elif name != "moco-2d-tracking":
         parameter, definition, displacement = displacement_parameter(layout)
     parameters = []
     path_constraints = () if layout.explicit else (skeletal_residual(layout),)
@@ -272,7 +272,7 @@ def build_problem(name: str, *, guess_solution=None,
             guess = guess_solution.to_guess()
         description = ("Moco example2DWalking prediction (1.2 m/s, effort³ per distance, "
                        "weight 10, free final time)")
-    if definition is not None and name != "moco-2d-tracking":  # the displacement parameter
+    if definition is not None:  # the displacement parameter
         constraints += (definition,)
         parameters = [parameter]
     if layout.compliant_tendons:
