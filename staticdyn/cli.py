@@ -312,14 +312,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser(
         "report", help="the Anderson & Pandy 2001 static-vs-dynamic comparison, as a report")
-    p.add_argument("--model", default="moco_2d_gait")
-    p.add_argument("--mesh", type=int, default=50, help="mesh intervals of the dynamic solve")
+    p.add_argument("--model", default=None,
+                   choices=("subject01_gait2354_3d_gait", "moco_2d_gait"),
+                   help="subject01_gait2354_3d_gait (default: the 3-D, 54-muscle ap2001-3d "
+                        "problem) or moco_2d_gait (the planar ap2001-2d problem)")
+    p.add_argument("--mesh", type=int, default=None,
+                   help="mesh intervals of the dynamic solve (default: the problem's own, "
+                        "25 in 3-D, 50 planar)")
     p.add_argument("--frames", type=int, default=172, help="instants of the static solutions")
-    p.add_argument("--metabolics", default="umberger_anderson",
+    p.add_argument("--metabolics", default=None,
                    choices=("umberger_anderson", "bhargava2004", "umberger2003",
                             "anderson1999"),
-                   help="metabolic model of the dynamic solve (anderson1999: deprecated alias "
-                        "of umberger_anderson)")
+                   help="metabolic model of the planar dynamic solve (default "
+                        "umberger_anderson; anderson1999: deprecated alias of it); the 3-D "
+                        "problem's is fixed")
     p.add_argument("--dynamic-solution", type=Path, default=None,
                    help="a directory written by `staticdyn dynamic` to use instead of solving")
     p.add_argument("--out", type=Path, default=Path("reports/default"))

@@ -46,7 +46,8 @@ class Progress:
     Parameters
     ----------
     label : what is running (shown first, in brackets on plain lines).
-    total : the number of steps expected, or None when unknown (iterations of a solver).
+    total : the number of steps expected (for a solver, its typical iteration count: the
+        estimate of the time left then assumes it; past it, the line says so), or None.
     unit : name of a step (``"it"``, ``"trial"``).
     stream : where to write (default ``sys.stderr``).
     interval : seconds between plain lines (not on a terminal).
@@ -80,10 +81,11 @@ class Progress:
         return time.perf_counter() - self.started
 
     def time_left(self) -> float | None:
-        """s, estimated from the mean rate so far (None without a total or a step done)."""
-        if self.total is None or self.count == 0:
+        """s, estimated from the mean rate so far (None without a total, before a step is
+        done, or once the count has passed the expected total)."""
+        if self.total is None or self.count == 0 or self.count >= self.total:
             return None
-        return self.elapsed() / self.count * max(self.total - self.count, 0)
+        return self.elapsed() / self.count * (self.total - self.count)
 
     def line(self) -> str:
         """The plain progress line as it stands now."""
@@ -95,6 +97,8 @@ class Progress:
         left = self.time_left()
         if left is not None:
             text += f", about {_duration(left)} left"
+        elif self.total is not None and self.count >= self.total:
+            text += f", past the {self.total} expected"
         return text
 
     def update(self, steps: int = 1, **fields: Any) -> None:

@@ -103,23 +103,5 @@ def test_anderson_pandy_excitations_invert_eq_2():
     np.testing.assert_allclose(rate[1:-1], np.gradient(a, time, axis=0)[1:-1], atol=1e-9)
 
 
-@pytest.mark.slow
-def test_ap2001_3d_converges_on_a_reduced_mesh(tmp_path):
-    """The whole named path on 5 intervals: the tracking guess, the feasibility stage, the
-    predictive stage, the outputs."""
-    import json
-
-    from staticdyn.gait.run import solve_named_problem, write_solution_directory
-
-    named = solve_named_problem("ap2001-3d", 5, progress=False)
-    assert named.solution.success, named.solution.message
-    write_solution_directory(tmp_path, named)
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    for key in ("speed_m_per_s", "stride_length_m", "cost_of_transport_j_per_kg_m",
-                "stance_fraction", "guess_solve_seconds", "regularization_share"):
-        assert summary[key] is not None, key
-    assert summary["max_skeletal_residual"] < 1.0
-    assert summary["regularization_share"] < 0.05
-    assert 0.0 < summary["stance_fraction"] < 1.0
-    for name in ("full_cycle.mot", "ground_reactions.mot", "solution.sto"):
-        assert (tmp_path / name).is_file()
+# The reduced-mesh solve of the whole named path and its outputs: tests/test_paper_claims_3d.py
+# (one solve for both).

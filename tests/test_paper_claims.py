@@ -22,7 +22,8 @@ MESH = 20  # the report's default is 50 (numbers "full" below)
 
 @pytest.fixture(scope="module")
 def comparison():
-    return run_comparison(mesh=MESH, frames=172, metabolics="umberger_anderson")
+    return run_comparison(model_name="moco_2d_gait", mesh=MESH, frames=172,
+                          metabolics="umberger_anderson")
 
 
 def test_dynamic_solution_converged(comparison):

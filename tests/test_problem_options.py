@@ -122,6 +122,6 @@ def test_dynamic_solution_is_read_as_its_summary_says(tracking_directory):
              status="Maximum_Iterations_Exceeded", tendon="rigid",
              skeletal_dynamics="implicit", metabolics=None)
     # the report's metabolic model is not an option of moco-2d-tracking: not passed on
-    gait, solution, _ = load_dynamic(tracking_directory, "bhargava2004")
+    gait, solution, _, _ = load_dynamic(tracking_directory, "bhargava2004")
     assert gait.name == "moco-2d-tracking"
     assert solution.success is False and solution.status == "Maximum_Iterations_Exceeded"

@@ -6,7 +6,9 @@ imports another for it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -54,6 +56,21 @@ class ComparisonInputs:
         The summary.json document.
     notes : list of str
         Sentences for the "what this shows" section (e.g. model caveats).
+    muscle_groups : dict or None
+        A&P's muscle groups (``"<GROUP>_<side>"`` → muscles,
+        :func:`staticdyn.compare.muscle_groups.both_sides`) when the model has gait2354's
+        muscles; the report then draws the groups (A&P Figs 5–6) and shows the mapping.
+    findings : DataFrame or None
+        A&P's stated numbers beside ours (:func:`staticdyn.compare.findings.
+        anderson_pandy_findings`).
+    measured : MeasuredComparison or None
+        Joint angles and ground reactions against subject01's walk (3-D;
+        :mod:`staticdyn.compare.measured`).
+    dynamic_summary : dict
+        The dynamic solution's ``summary.json``.
+    dynamic_directory : Path or None
+        The directory the dynamic solution was written to when the comparison solved it (the
+        report copies it into ``dynamic/``); None when it was read from a user's directory.
     """
 
     model_name: str
@@ -71,6 +88,11 @@ class ComparisonInputs:
     difference_windows: pd.DataFrame
     summary: dict
     notes: list[str]
+    muscle_groups: dict[str, tuple[str, ...]] | None = None
+    findings: pd.DataFrame | None = None
+    measured: Any = None  # staticdyn.compare.measured.MeasuredComparison
+    dynamic_summary: dict = field(default_factory=dict)
+    dynamic_directory: Path | None = None
 
 
 __all__ = ["ComparisonInputs"]

@@ -17,6 +17,7 @@ import pandas as pd
 from scipy.interpolate import CubicSpline
 
 from staticdyn.compare.anderson_pandy_2001 import PEAK_CONTACT_BW
+from staticdyn.compare.findings import anderson_pandy_findings
 from staticdyn.compare.inputs import ComparisonInputs
 from staticdyn.compare.metrics import (
     contact_table,
@@ -25,6 +26,7 @@ from staticdyn.compare.metrics import (
     muscle_table,
     percent_cycle,
 )
+from staticdyn.compare.muscle_groups import both_sides
 from staticdyn.compare.report import write_report
 from staticdyn.gait.outputs import gait_outputs
 from staticdyn.gait.problems import build_problem
@@ -44,6 +46,25 @@ PLANAR_NOTES = [
     "Foot-ground contact is four smooth spheres per model (Moco's 2-D model); A&P's foot had "
     "viscoelastic springs under the hindfoot and toes.",
 ]
+GAIT3D_NOTES = [
+    "gait2354 has 54 muscles as A&P's model had, but lumps some of A&P's groups into one muscle "
+    "(one hamstring, one vastus, one gastrocnemius; no peronei, adductor longus/brevis or toe "
+    "muscles) and splits gluteus medius and maximus into three portions each; the muscle-group "
+    "table shows the mapping.",
+    "A&P's ankle had a subtalar joint, which they suspected inflated their ankle contact force; "
+    "here subtalar and mtp are locked (19 degrees of freedom, 13 axes crossed by muscles).",
+    "Foot-ground contact is 6 smooth Hunt-Crossley spheres per foot (Moco's 3-D set); A&P's "
+    "foot had viscoelastic springs under the hindfoot and toes.",
+    "Departures from A&P's problem, stated in staticdyn.gait.ap2001_3d: the pelvis's initial "
+    "state (other than its forward position) is free, and the solve starts with a feasibility "
+    "stage (the same constraints, an IK-tracking objective) before Eq. 9.",
+]
+#: The model a comparison runs on → its Anderson & Pandy problem.
+COMPARISON_PROBLEMS = {"subject01_gait2354_3d_gait": "ap2001-3d", "moco_2d_gait": "ap2001-2d"}
+#: The comparison ``staticdyn report`` runs without --model: the mission's 3-D one.
+DEFAULT_MODEL = "subject01_gait2354_3d_gait"
+#: The metabolic model of each problem when the caller names none.
+DEFAULT_METABOLICS = {"ap2001-2d": "umberger_anderson", "ap2001-3d": "umberger_anderson"}
 #: Which metabolic model A&P used and which this report's dynamic solution uses.
 METABOLICS_NOTES = {
     "umberger_anderson": "A&P's metabolic model (Anderson 1999; Anderson & Pandy 2001, J Biomech "
@@ -72,27 +93,44 @@ def _spline(time: np.ndarray, table: pd.DataFrame, at: np.ndarray) -> pd.DataFra
     return pd.DataFrame(values, columns=table.columns, index=pd.Index(at, name="time"))
 
 
-def solve_dynamic(mesh: int, metabolics: str, say: Callable[[str], None]):
+def solve_dynamic(problem: str, mesh: int | None, metabolics: str | None,
+                  say: Callable[[str], None], directory: Path):
     """The A&P predictive problem as ``staticdyn dynamic`` solves it (the tracking solve
-    first, for the guess: :func:`staticdyn.gait.run.solve_named_problem`)."""
-    from staticdyn.gait.run import solve_named_problem
+    first, for the guess: :func:`staticdyn.gait.run.solve_named_problem`), written into
+    ``directory`` as ``staticdyn dynamic --out`` writes it (with ``ipopt.log``).
 
-    say(f"[dynamic] A&P problem: metabolic energy per distance ({metabolics}) + ligament "
-        f"penalty, from a tracking solve ({mesh} intervals)")
-    named = solve_named_problem("ap2001-2d", mesh, build_options={"metabolics": metabolics},
-                                progress=True, say=say)
+    Returns
+    -------
+    gait, solution, seconds (the tracking and the predictive solves), the tracking solution,
+    and the written ``summary.json`` as a dict.
+    """
+    from staticdyn.gait.problems import PROBLEM_OPTIONS
+    from staticdyn.gait.run import read_summary, solve_named_problem, write_solution_directory
+
+    build = {"metabolics": metabolics} if "metabolics" in PROBLEM_OPTIONS[problem] else {}
+    say(f"[dynamic] {problem}: metabolic energy per distance + ligament penalty, from a "
+        f"tracking solve ({mesh or 'default'} intervals)")
+    named = solve_named_problem(problem, mesh, build_options=build, progress=True, say=say,
+                                log_file=directory / "ipopt.log")
+    write_solution_directory(directory, named)
     guess = named.guess_solution
-    total = guess.solve_seconds + named.solution.solve_seconds
-    return named.gait, named.solution, total, guess
+    total = (guess.solve_seconds if guess is not None else 0.0) + named.solution.solve_seconds
+    return named.gait, named.solution, total, guess, read_summary(directory)
 
 
-def load_dynamic(directory: Path, metabolics: str):
+def load_dynamic(directory: Path, metabolics: str | None):
     """A solution written by ``staticdyn dynamic`` (solution.sto + summary.json).
 
     Parameters
     ----------
     directory : the directory ``staticdyn dynamic --out`` wrote.
     metabolics : the metabolic model for a problem that takes one when its summary names none.
+
+    Returns
+    -------
+    gait (the problem rebuilt from the summary's options), the solution (states, controls,
+    status as the summary says), seconds (its solve and its guess's, when the summary has
+    them), and the summary as a dict.
 
     Raises
     ------
@@ -144,16 +182,21 @@ def load_dynamic(directory: Path, metabolics: str):
         raise DataError(f"{directory / 'solution.sto'}: not a solution of {problem_name} "
                         f"({tendon} tendons, {skeletal} skeletal dynamics, as "
                         f"{summary_path.name} says); missing columns {missing[:4]}")
+    index = pd.Index(table["time"].to_numpy(), name="time")  # as DynamicSolution's tables
     solution = types.SimpleNamespace(
         problem=gait.problem,
-        time=table["time"].to_numpy(), states=table[list(gait.layout.state_names)],
-        controls=table[list(gait.layout.control_names)],
+        time=table["time"].to_numpy(),
+        states=table[list(gait.layout.state_names)].set_axis(index),
+        controls=table[list(gait.layout.control_names)].set_axis(index),
         objective=float(summary.get("objective", float("nan"))),
         solve_seconds=float(summary.get("solve_seconds", float("nan"))),
         status=str(summary.get("status", "unknown")),
         iterations=int(summary.get("iterations", 0)), success=summary["success"],
-        objective_terms=summary.get("objective_terms", {}))
-    return gait, solution, solution.solve_seconds
+        objective_terms=summary.get("objective_terms", {}),
+        solver_statistics=summary.get("solver_statistics"))
+    # the cost of the dynamic solution: its guess's (tracking) solve too, when it ran
+    seconds = solution.solve_seconds + float(summary.get("guess_solve_seconds") or 0.0)
+    return gait, solution, seconds, summary
 
 
 def _contact_bw(model, kinematics: Kinematics, tension: np.ndarray,
@@ -167,23 +210,81 @@ def _contact_bw(model, kinematics: Kinematics, tension: np.ndarray,
                                    for joint in joints]]
 
 
-def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: int = 172,
-                   metabolics: str = "umberger_anderson",
-                   dynamic_solution: Path | None = None,
-                   progress: Callable[[str], None] | None = None) -> ComparisonInputs:
-    """Run the A&P 2001 protocol and return everything the report shows."""
-    say = progress or (lambda _: None)
-    if model_name != "moco_2d_gait":
-        from staticdyn.errors import DataError
+def _problem_for(model_name: str) -> str:
+    from staticdyn.errors import DataError
 
-        raise DataError(f"the comparison runs on moco_2d_gait for now (got {model_name!r}); "
-                        "the 3-D gait2354 version is a later scenario")
+    if model_name not in COMPARISON_PROBLEMS:
+        raise DataError(f"no Anderson & Pandy comparison for model {model_name!r}; models: "
+                        f"{', '.join(COMPARISON_PROBLEMS)}")
+    return COMPARISON_PROBLEMS[model_name]
+
+
+def _passive_torques(model, kinematics: Kinematics) -> np.ndarray:
+    """(n_frames, n_coordinates) N m: the passive joint torques of the model's A&P problem
+    (3-D: :func:`staticdyn.model.preparation.passive_torques_function`, ligaments on 13 axes
+    and damping; planar: the hip, knee and ankle ligaments of ``ap2001-2d``)."""
+    if model.name == "moco_2d_gait":
+        function, _ = ligament_torques_function(model, axes=("hip_flexion", "knee_angle",
+                                                             "ankle_angle"))
+    else:
+        from staticdyn.model.preparation import passive_torques_function
+
+        function, _ = passive_torques_function(model)
+    return evaluate_frames(function, kinematics.q, kinematics.qd)[0]
+
+
+def run_comparison(*, model_name: str | None = None, mesh: int | None = None,
+                   frames: int = 172, metabolics: str | None = None,
+                   dynamic_solution: Path | None = None,
+                   progress: Callable[[str], None] | None = None,
+                   work_directory: Path | None = None) -> ComparisonInputs:
+    """Run the A&P 2001 protocol and return everything the report shows.
+
+    Parameters
+    ----------
+    model_name : a key of :data:`COMPARISON_PROBLEMS`; default :data:`DEFAULT_MODEL` (3-D), or
+        the model of ``dynamic_solution``.
+    mesh : mesh intervals of the dynamic solve; default the problem's own (25 in 3-D, 50
+        planar).
+    frames : instants of the static solutions (A&P: 172).
+    metabolics : metabolic model of the dynamic solve (planar problem only; the 3-D problem's is
+        fixed); default :data:`DEFAULT_METABOLICS`.
+    dynamic_solution : a directory written by ``staticdyn dynamic`` to use instead of solving.
+    progress : a callable taking one line of text.
+    work_directory : where the dynamic solution is written when it is solved (default: a new
+        temporary directory); the report copies it into its ``dynamic/``.
+    """
+    import tempfile
+
+    from staticdyn.errors import DataError
+
+    say = progress or (lambda _: None)
     if dynamic_solution is not None:
         say(f"[1/4] reading the dynamic solution in {dynamic_solution}")
-        gait, solution, dynamic_seconds = load_dynamic(Path(dynamic_solution), metabolics)
+        gait, solution, dynamic_seconds, dynamic_summary = load_dynamic(
+            Path(dynamic_solution), metabolics)
+        solved_model = gait.layout.model.name
+        if model_name is not None and model_name != solved_model:
+            raise DataError(f"{dynamic_solution}: a solution on {solved_model}, not on "
+                            f"--model {model_name}")
+        model_name = solved_model
+        problem_name = gait.name
+        dynamic_directory = None
     else:
-        say("[1/4] dynamic optimization")
-        gait, solution, dynamic_seconds, _ = solve_dynamic(mesh, metabolics, say)
+        model_name = model_name or DEFAULT_MODEL
+        problem_name = _problem_for(model_name)
+        if metabolics is not None and problem_name == "ap2001-3d" \
+                and metabolics != DEFAULT_METABOLICS[problem_name]:
+            raise DataError(f"{problem_name} takes no metabolic model option (its spec fixes "
+                            f"{DEFAULT_METABOLICS[problem_name]}); got {metabolics!r}")
+        say(f"[1/4] dynamic optimization ({problem_name})")
+        dynamic_directory = Path(work_directory or tempfile.mkdtemp(prefix="staticdyn-dynamic-"))
+        gait, solution, dynamic_seconds, _, dynamic_summary = solve_dynamic(
+            problem_name, mesh, metabolics or DEFAULT_METABOLICS[problem_name], say,
+            dynamic_directory)
+    three_d = model_name != "moco_2d_gait"
+    metabolics = (dynamic_summary.get("metabolics") or metabolics
+                  or DEFAULT_METABOLICS.get(problem_name, "umberger_anderson"))
     model = gait.layout.model
     outputs = gait_outputs(gait.layout, solution, metabolics=metabolics)
     node_time = outputs.coordinates.index.to_numpy()
@@ -208,16 +309,13 @@ def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: 
 
     say("[3/4] joint contact forces of the three solutions")
     dynamic_forces = _spline(node_time, outputs.muscle_forces, instants)
-    # Joint-level generalized forces that are not muscles: lumbar actuator and ligaments.
+    # Joint-level generalized forces that are not muscles: actuators, ligaments (and damping).
     control = _spline(node_time, outputs.actuator_controls, instants).to_numpy()
     tau_applied = np.zeros((frames, model.n_coordinates))
     for k, actuator in enumerate(model.actuators):
         tau_applied[:, model.coordinate_index(actuator.coordinate)] += \
             actuator.optimal_force * control[:, k]
-    ligaments, _ = ligament_torques_function(model, axes=("hip_flexion", "knee_angle",
-                                                          "ankle_angle"))
-    (ligament_tau, _) = evaluate_frames(ligaments, kinematics.q, kinematics.qd)
-    tau_applied = tau_applied + ligament_tau
+    tau_applied = tau_applied + _passive_torques(model, kinematics)
     contact = {"dynamic": _contact_bw(model, kinematics, dynamic_forces.to_numpy(),
                                       tau_applied)}
     for label, solution_static in static.items():
@@ -238,6 +336,16 @@ def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: 
     events = gait_events(vertical, percent_cycle(node_time, t0, half_cycle))
     static_seconds = {k: v.solve_seconds for k, v in static.items()}
     cost_ratio = dynamic_seconds / max(max(static_seconds.values()), 1e-9)
+    findings = anderson_pandy_findings(
+        contact, {"dynamic": dynamic_forces, **{k: v.set_axis(dynamic_forces.index)
+                                               for k, v in static_forces.items()}},
+        f0, percent, cost_ratio, grouped=three_d)
+    measured = None
+    if problem_name == "ap2001-3d":
+        from staticdyn.compare.measured import compare_with_subject01
+        from staticdyn.gait.ap2001_3d import context_of
+
+        measured = compare_with_subject01(context_of(gait), solution)
     timing = pd.DataFrame({
         "solve_seconds": [dynamic_seconds, static_seconds["ideal"], static_seconds["flv"]],
         "iterations": [solution.iterations, static["ideal"].iterations,
@@ -251,15 +359,19 @@ def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: 
         index=["dynamic", "ideal", "flv"])
     summary = {
         "model": model_name,
+        "problem": problem_name,
         "protocol": gait.description,
-        "mesh_intervals": mesh,
+        "mesh_intervals": dynamic_summary.get("mesh_intervals", mesh),
         "frames": frames,
+        "static_coordinates": list(crossed),
         "metabolics": metabolics,
         "metabolics_of_anderson_pandy_2001": "Anderson 1999 (not public)",
         "dynamic": {"objective": float(solution.objective),
                     "objective_terms": dict(solution.objective_terms),
                     "solve_seconds": float(dynamic_seconds), "status": solution.status,
-                    "iterations": int(solution.iterations)},
+                    "iterations": int(solution.iterations),
+                    **{k: dynamic_summary[k] for k in DYNAMIC_SUMMARY_KEYS
+                       if k in dynamic_summary}},
         "static_ideal": {"solve_seconds": static_seconds["ideal"],
                          "max_moment_residual": float(static["ideal"].moment_residual.max())},
         "static_flv": {"solve_seconds": static_seconds["flv"],
@@ -276,12 +388,17 @@ def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: 
                     for label in ("ideal", "flv")} for joint in contacts.index},
         "anderson_pandy_2001_peaks_bw": dict(PEAK_CONTACT_BW),
         "gait_events_pct": events,
+        "findings": findings.to_dict(orient="index"),
     }
-    notes = list(PLANAR_NOTES) + [TENDON_NOTES[gait.layout.tendon]]
+    if measured is not None:
+        summary["against_subject01"] = measured.table.to_dict(orient="index")
+    if dynamic_solution is not None:
+        summary["dynamic_solution_directory"] = str(dynamic_solution)
+    notes = list(GAIT3D_NOTES if three_d else PLANAR_NOTES) + [TENDON_NOTES[gait.layout.tendon]]
     from staticdyn.model.metabolics import canonical_metabolics
 
     notes.append(METABOLICS_NOTES[canonical_metabolics(metabolics, warn=False)])
-    if gait.name != "ap2001-2d":
+    if gait.name not in COMPARISON_PROBLEMS.values():
         notes.insert(0, f"The dynamic solution solves {gait.name} ({gait.description}), not "
                         "A&P's problem (metabolic energy per distance); the comparison of static "
                         "and dynamic solutions holds for it all the same.")
@@ -295,7 +412,19 @@ def run_comparison(*, model_name: str = "moco_2d_gait", mesh: int = 50, frames: 
         dynamic_joint_moments=outputs.muscle_moments,
         contact_bw=contact, vertical_grf=vertical, muscle_table=muscles,
         contact_table=contacts, timing_table=timing, events=events,
-        difference_windows=windows, summary=summary, notes=notes)
+        difference_windows=windows, summary=summary, notes=notes,
+        muscle_groups=both_sides(model.muscle_names) if three_d else None,
+        findings=findings, measured=measured, dynamic_summary=dynamic_summary,
+        dynamic_directory=dynamic_directory)
+
+
+#: Entries of the dynamic solution's summary.json the comparison's summary repeats.
+DYNAMIC_SUMMARY_KEYS = (
+    "speed_m_per_s", "stride_length_m", "cost_of_transport_j_per_kg_m", "stance_fraction",
+    "vertical_grf", "sagittal_vs_subject01", "ligament_torque_peak_n_m",
+    "ligament_torque_peak_axis", "regularization_share", "max_skeletal_residual",
+    "max_constraint_violation", "guess_solve_seconds", "stages", "solver_strategy",
+    "max_residual_actuator_force")
 
 
 def comparison_report(out: str | Path, **options: Any) -> Path:

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import html
 import math
+import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +30,12 @@ from staticdyn.atomic import atomic_write_json, staged_directory
 from staticdyn.compare import figures
 from staticdyn.compare.anderson_pandy_2001 import PEAK_CONTACT_BW
 from staticdyn.compare.inputs import ComparisonInputs
+from staticdyn.compare.muscle_groups import (
+    ANDERSON_PANDY_GROUPS,
+    group_f0,
+    group_forces,
+    mapping_table,
+)
 from staticdyn.compare.page import embed_png
 from staticdyn.compare.text import cost_ratio, format_number, join, what_this_shows
 
@@ -47,6 +55,13 @@ _CONTACT_HEADERS = {
 _TIMING_HEADERS = {"solve_seconds": "solve time (s)", "iterations": "iterations",
                    "status": "status", "max_residual": "max residual",
                    "dynamic_over_this": "dynamic ÷ this"}
+_FINDING_HEADERS = {"anderson_pandy_2001": "A&P 2001", "dynamic": "dynamic",
+                    "ideal": "static ideal", "flv": "static FLV",
+                    "ours_vs_theirs": "ours vs A&P", "reason": "why it may differ"}
+_GROUP_HEADERS = {"description": "A&P's muscles", "gait2354_muscles": "gait2354 muscles",
+                  "anderson_pandy_figure": "A&P figure", "note": "note"}
+_MEASURED_HEADERS = {"correlation": "r", "rms": "RMS", "unit": "unit",
+                     "peak_predicted": "peak predicted", "peak_subject01": "peak subject01"}
 _WINDOW_HEADERS = {"start_pct": "start (%)", "end_pct": "end (%)",
                    "mean_abs_difference_over_f0": "mean |ΔF|/F0"}
 
@@ -187,9 +202,13 @@ def _render_html(inputs: ComparisonInputs, pictures: list[tuple[str, Path, str]]
     protocol = "".join(f"<li>{line}</li>" for line in _protocol(inputs))
     findings = "".join(f"<p>{html.escape(p, quote=False)}</p>" for p in paragraphs)
     title = f"Static vs dynamic optimization of gait — {inputs.model_name}"
-    links = ", ".join(f'<a href="tables/{n}.csv">{n}.csv</a>'
-                      for n in ("muscle_table", "contact_table", "timing_table",
-                                "difference_windows", "events"))
+    names = ["muscle_table", "contact_table", "timing_table", "difference_windows", "events"]
+    names += [n for n, present in (("findings", inputs.findings is not None),
+                                   ("muscle_groups", bool(inputs.muscle_groups)),
+                                   ("against_subject01", inputs.measured is not None))
+              if present]
+    links = ", ".join(f'<a href="tables/{n}.csv">{n}.csv</a>' for n in names)
+    extra = _extra_sections(inputs)
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
@@ -203,6 +222,7 @@ solutions for gait are practically equivalent</i>, J. Biomech. 34:153–161. Bod
 <h2>Solvers and timing</h2>
 {_html_table(_timing_display(inputs), _TIMING_HEADERS, "solution")}
 {ratio_text}{residual_text}
+{extra}
 <h2>Comparison</h2>
 <h3>Joint contact forces</h3>
 {_html_table(_contact_display(inputs), _CONTACT_HEADERS, "joint")}
@@ -221,12 +241,110 @@ solutions for gait are practically equivalent</i>, J. Biomech. 34:153–161. Bod
 """
 
 
+def _extra_sections(inputs: ComparisonInputs) -> str:
+    """The predicted walk, A&P's findings beside ours, the walk against subject01 and the
+    muscle-group mapping, for the parts the inputs have."""
+    parts = []
+    walk = _walk_table(inputs)
+    if len(walk) and "speed_m_per_s" in inputs.dynamic_summary:
+        parts.append("<h2>The predicted walk</h2>\n<p>From the dynamic solution's "
+                     "<code>summary.json</code> (in <code>dynamic/</code> when this report "
+                     "solved it); speed, stance and ground reactions emerge from the "
+                     "optimization, none is imposed.</p>\n"
+                     + _html_table(walk, {"value": "value", "expected": "expected (human "
+                                          "walking; issue 11's bounds)"}, "measure"))
+    if inputs.measured is not None:
+        parts.append("<h3>Against subject01 walk1 (full cycle, right leg)</h3>\n"
+                     + _html_table(inputs.measured.table, _MEASURED_HEADERS, "quantity"))
+    if inputs.findings is not None:
+        parts.append("<h2>Anderson &amp; Pandy's findings beside ours</h2>\n"
+                     + _html_table(inputs.findings, _FINDING_HEADERS, "finding"))
+    if inputs.muscle_groups:
+        parts.append("<h2>Muscle groups (A&amp;P Fig. 2) and gait2354's muscles</h2>\n"
+                     + _html_table(mapping_table(list(inputs.max_isometric_force)),
+                                   _GROUP_HEADERS, "group"))
+    return "\n".join(parts)
+
+
 def _muscle_groups(inputs: ComparisonInputs, per_figure: int = 12) -> list[list[str]]:
     """Right-leg muscles in figures of at most ``per_figure`` panels, evenly split."""
     muscles = figures.right_leg_muscles(list(inputs.dynamic_muscle_forces.columns))
     count = max(1, math.ceil(len(muscles) / per_figure))
     size = math.ceil(len(muscles) / count)
     return [muscles[i:i + size] for i in range(0, len(muscles), size)]
+
+
+def _walk_table(inputs: ComparisonInputs) -> pd.DataFrame:
+    """The dynamic solution's walk (its summary.json) beside subject01's and the bounds of
+    issue 11's acceptance, where the summary has them (3-D)."""
+    d = inputs.dynamic_summary
+    grf = d.get("vertical_grf") or {}
+    sagittal = d.get("sagittal_vs_subject01") or {}
+    rows = {
+        "average speed (m/s)": (d.get("speed_m_per_s"), "1.0–1.6"),
+        "stride length (m)": (d.get("stride_length_m"), ""),
+        "stance (fraction of the cycle, right vertical > 20 N)": (
+            d.get("stance_fraction"), "0.55–0.68 (subject01 ≈ 0.64)"),
+        "vertical GRF, first peak (BW)": (grf.get("first_peak_bw"), "1.0–1.4"),
+        "vertical GRF, mid-stance minimum (BW)": (grf.get("midstance_minimum_bw"),
+                                                  "below both peaks"),
+        "vertical GRF, second peak (BW)": (grf.get("second_peak_bw"), "1.0–1.4"),
+        "cost of transport (J/(kg m))": (d.get("cost_of_transport_j_per_kg_m"), ""),
+        "peak ligament torque (N m)": (d.get("ligament_torque_peak_n_m"),
+                                       str(d.get("ligament_torque_peak_axis") or "")),
+        "regularization share of the objective": (d.get("regularization_share"), "< 0.05"),
+        "max skeletal residual (N m)": (d.get("max_skeletal_residual"), "≤ 1"),
+        "max constraint violation": (d.get("max_constraint_violation"), "≤ 1e-4"),
+    }
+    for name, fit in sagittal.items():
+        rows[f"{name} vs subject01: r"] = (fit.get("correlation"), "≥ 0.8")
+        rows[f"{name} vs subject01: RMS (deg)"] = (fit.get("rms_degrees"), "≤ 10")
+    rows = {k: v for k, v in rows.items() if v[0] is not None}
+    return pd.DataFrame({"value": [v[0] for v in rows.values()],
+                         "expected": [v[1] for v in rows.values()]},
+                        index=pd.Index(list(rows), name="measure"))
+
+
+def grouped_inputs(inputs: ComparisonInputs) -> ComparisonInputs:
+    """``inputs`` with A&P's muscle groups in place of the muscles: each group's force is
+    the sum of its muscles', its F0 the sum of theirs (:mod:`.muscle_groups`)."""
+    groups = inputs.muscle_groups or {}
+    return replace(inputs, max_isometric_force=group_f0(inputs.max_isometric_force, groups),
+                   dynamic_muscle_forces=group_forces(inputs.dynamic_muscle_forces, groups),
+                   static_muscle_forces={k: group_forces(v, groups)
+                                         for k, v in inputs.static_muscle_forces.items()})
+
+
+def _muscle_figures(inputs: ComparisonInputs, directory: Path
+                    ) -> list[tuple[str, Path, str]]:
+    """Muscle-force figures: by A&P's groups (Figs 5 and 6, and the trunk) when the model has
+    them, else one panel per right-leg muscle."""
+    pictures: list[tuple[str, Path, str]] = []
+    caption = ("Right-leg muscle forces / F0: dynamic solution (line), static FLV (circles) "
+               "and ideal (triangles) solutions.")
+    if inputs.muscle_groups:
+        grouped = grouped_inputs(inputs)
+        for figure, name, title in (
+                (5, "muscle_groups_hip_knee", "Muscles spanning the hip and knee (A&P Fig. 5)"),
+                (6, "muscle_groups_ankle", "Muscles spanning the ankle (A&P Fig. 6)"),
+                (0, "muscle_groups_trunk", "Trunk muscles (not shown by A&P)")):
+            names = [f"{g.name}_r" for g in ANDERSON_PANDY_GROUPS
+                     if g.figure == figure and f"{g.name}_r" in inputs.muscle_groups]
+            if not names:
+                continue
+            path = figures.muscle_forces_figure(
+                grouped, directory / f"{name}.png", names,
+                title=f"{title}: force / Σ F0 of the group — {inputs.model_name}")
+            pictures.append((title, path, caption + " A group's force is the sum of its "
+                             "gait2354 muscles' (the muscle-group table)."))
+        return pictures
+    groups = _muscle_groups(inputs)
+    for i, muscles in enumerate(groups, start=1):
+        name = "muscle_forces.png" if len(groups) == 1 else f"muscle_forces_{i}.png"
+        path = figures.muscle_forces_figure(inputs, directory / name, muscles)
+        suffix = "" if len(groups) == 1 else f" ({i}/{len(groups)})"
+        pictures.append((f"Muscle forces (A&P Figs 5–6){suffix}", path, caption))
+    return pictures
 
 
 def _check(inputs: ComparisonInputs) -> None:
@@ -270,6 +388,14 @@ def write_report(inputs: ComparisonInputs, out_dir: str | Path) -> Path:
             inputs.difference_windows.index.name or "window").to_csv(
             tables / "difference_windows.csv")
         _events_table(inputs).to_csv(tables / "events.csv")
+        if inputs.findings is not None:
+            inputs.findings.to_csv(tables / "findings.csv")
+        if inputs.muscle_groups:
+            mapping_table(list(inputs.max_isometric_force)).to_csv(tables / "muscle_groups.csv")
+        if inputs.measured is not None:
+            inputs.measured.table.to_csv(tables / "against_subject01.csv")
+        if inputs.dynamic_directory is not None:
+            shutil.copytree(inputs.dynamic_directory, staging / "dynamic")
         atomic_write_json(staging / "summary.json", _jsonable(inputs.summary))
 
         pictures: list[tuple[str, Path, str]] = []
@@ -277,14 +403,7 @@ def write_report(inputs: ComparisonInputs, out_dir: str | Path) -> Path:
         pictures.append(("Joint moments (A&P Figs 3–4)", path,
                          "Muscle moments of the dynamic solution about the right hip, knee and "
                          "ankle, N m per kg body mass; the input of both static problems."))
-        groups = _muscle_groups(inputs)
-        for i, muscles in enumerate(groups, start=1):
-            name = "muscle_forces.png" if len(groups) == 1 else f"muscle_forces_{i}.png"
-            path = figures.muscle_forces_figure(inputs, pictures_dir / name, muscles)
-            suffix = "" if len(groups) == 1 else f" ({i}/{len(groups)})"
-            pictures.append((f"Muscle forces (A&P Figs 5–6){suffix}", path,
-                             "Right-leg muscle forces / F0: dynamic solution (line), static "
-                             "FLV (circles) and ideal (triangles) solutions."))
+        pictures += _muscle_figures(inputs, pictures_dir)
         path = figures.contact_forces_figure(inputs, pictures_dir / "contact_forces.png")
         pictures.append(("Joint contact forces (A&P Fig. 7)", path,
                          "Resultant right hip, knee and ankle contact forces in body weights; "
@@ -293,6 +412,22 @@ def write_report(inputs: ComparisonInputs, out_dir: str | Path) -> Path:
         pictures.append(("Where the solutions differ", path,
                          "Mean over the right-leg muscles of |F_static − F_dynamic| / F0; "
                          "shaded: the largest-difference windows; hatched: A&P's."))
+        if inputs.measured is not None:
+            from staticdyn.compare.measured_figures import (
+                ground_reactions_figure,
+                joint_angles_figure,
+            )
+
+            path = joint_angles_figure(inputs, pictures_dir / "joint_angles.png")
+            pictures.insert(0, ("Joint angles vs subject01 (A&P Fig. 3)", path,
+                                "Right hip, knee and ankle angles of the dynamic solution "
+                                "(line) and subject01 walk1's inverse kinematics (dashed), "
+                                "degrees, OpenSim conventions."))
+            path = ground_reactions_figure(inputs, pictures_dir / "ground_reactions.png")
+            pictures.insert(1, ("Ground reactions vs force plates", path,
+                                "Right foot's vertical and fore–aft ground reaction of the "
+                                "dynamic solution (line) and subject01's force plates "
+                                "(dashed), body weights."))
         paragraphs = what_this_shows(inputs)
         (staging / "index.html").write_text(_render_html(inputs, pictures, paragraphs),
                                             encoding="utf-8")

@@ -50,6 +50,7 @@ from typing import Any
 
 import casadi
 import numpy as np
+import pandas as pd
 
 from staticdyn.gait.elements import (
     GaitLayout,
@@ -288,7 +289,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
                                activations=np.full((101, model.n_muscles), 0.1))
     guess = complete_ap_guess(layout, guess)
     problem = OptimalControlProblem(
-        name=spec.name, states=states, controls=controls, parameters=[parameter],
+        name=spec.name if spec.stage == "predictive" else f"{spec.name} stage 1 (feasibility)",
+        states=states, controls=controls, parameters=[parameter],
         dynamics=gait_dynamics(layout, "anderson_pandy"), path_constraints=path_constraints,
         goals=goals, endpoint_constraints=(symmetry, definition), initial_time=t0,
         final_time=t1, guess=guess, derivative_controls=_derivative_controls(layout))
@@ -302,7 +304,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
                    + ", no residual actuators")
     gait = GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
-                       guess_completion=lambda given: complete_ap_guess(layout, given))
+                       guess_completion=lambda given: complete_ap_guess(layout, given),
+                       expected_iterations=EXPECTED_ITERATIONS[spec.stage])
     tracking = Tracking3D(gait, base, reference, mirror, 0.0)
     seconds = None if guess_solution is None else float(guess_solution.solve_seconds)
     built = AndersonPandy3D(gait, spec, tracking, seconds)
@@ -339,6 +342,9 @@ def complete_ap_guess(layout: GaitLayout, guess: Guess) -> Guess:
 PREDICTIVE_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-4,
                     "hessian_approximation": "limited-memory",
                     "limited_memory_aug_solver": "extended"}
+#: Iterations each stage typically takes at 25 intervals (docs/ap2001_3d.md): the progress
+#: display's estimate of the time left.
+EXPECTED_ITERATIONS = {"feasibility": 195, "predictive": 470}
 #: Iteration limit of the feasibility stage.
 FEASIBILITY_MAX_ITERATIONS = 300
 #: IPOPT's optimality tolerance (tol, dual_inf_tol) of the feasibility stage (its constraint
@@ -409,6 +415,80 @@ def build_problem(name: str = NAME, *, guess_solution=None, **options: Any):
 # ----------------------------------------------------------------------------------------------
 # metrics and outputs
 # ----------------------------------------------------------------------------------------------
+#: The right leg's joint angles compared with subject01's in the report (A&P Fig. 3 compares
+#: the sagittal ones with experiment).
+RIGHT_LEG_ANGLES = ("hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r",
+                    "ankle_angle_r")
+
+
+def context_of(gait, spec: AndersonPandy3DSpec | None = None) -> AndersonPandy3D:
+    """The :class:`AndersonPandy3D` of an already built ``ap2001-3d`` GaitProblem (e.g. one
+    rebuilt to read a solution directory): its spec's reference (subject01's overground IK
+    and force plates) and the model's mirror, without building the problem again."""
+    spec = spec or AndersonPandy3DSpec()
+    base = spec.tracking_spec()
+    model = gait.layout.model
+    reference = tracking_reference(base, model)
+    return AndersonPandy3D(gait, spec, Tracking3D(gait, base, reference, model_mirror(model),
+                                                   0.0))
+
+
+def agreement(ours: np.ndarray, theirs: np.ndarray) -> dict[str, float]:
+    """Pearson correlation and RMS difference of two equally sampled curves (their units)."""
+    ours, theirs = np.asarray(ours, dtype=float), np.asarray(theirs, dtype=float)
+    return {"correlation": float(np.corrcoef(ours, theirs)[0, 1]),
+            "rms": float(np.sqrt(np.mean((ours - theirs)**2)))}
+
+
+def _percent_index(time: np.ndarray, start: float, duration: float) -> pd.Index:
+    return pd.Index(100.0 * (np.asarray(time, dtype=float) - start) / (2.0 * duration),
+                    name="percent_gait_cycle")
+
+
+def right_leg_angle_cycle(ap: AndersonPandy3D, solution, names: tuple[str, ...] =
+                          RIGHT_LEG_ANGLES) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The right leg's joint angles (degrees) over the full cycle, predicted and subject01
+    walk1's (filtered overground IK), both at the solution's nodes: the half cycle, then its
+    mirror (:func:`~staticdyn.gait.tracking3d.mirrored_cycle`: the left leg's over the same
+    half). Index: percent gait cycle (0 = right heel strike)."""
+    from staticdyn.gait.tracking3d import mirrored_cycle
+
+    model = ap.layout.model
+    predicted = coordinate_table(ap.layout, solution)
+    time = predicted.index.to_numpy(dtype=float)
+    q, _, _ = ap.tracking.reference.at(time)
+    measured = pd.DataFrame(q, columns=list(model.coordinate_names), index=predicted.index)
+    out = []
+    for table in (predicted, measured):
+        cycle = mirrored_cycle(table, ap.tracking.mirror)[list(names)]
+        cycle = np.rad2deg(cycle)
+        cycle.index = _percent_index(cycle.index.to_numpy(), time[0], time[-1] - time[0])
+        out.append(cycle)
+    return out[0], out[1]
+
+
+def foot_force_cycle(ap: AndersonPandy3D, solution) -> pd.DataFrame:
+    """The right foot's ground reaction (N, ground frame) over the full cycle, predicted and
+    subject01 walk1's force plate, at the solution's nodes: the right foot over the half cycle,
+    then the left foot over it (symmetry). Columns ``vertical_predicted``,
+    ``fore_aft_predicted``, ``vertical_subject01``, ``fore_aft_subject01``; index percent gait
+    cycle."""
+    feet = foot_loads(ap.tracking, solution)
+    loads = ap.tracking.reference.loads
+    time = feet["right"].index.to_numpy(dtype=float)
+    columns = {}
+    for axis, label in (("fy", "vertical"), ("fx", "fore_aft")):
+        k = "xyz".index(axis[1])
+        right, left = feet["right"][axis].to_numpy(), feet["left"][axis].to_numpy()
+        columns[f"{label}_predicted"] = np.concatenate([right, left[1:]])
+        plates = [np.interp(time, loads.time, loads.force(group)[:, k])
+                  for group in ("right", "left")]
+        columns[f"{label}_subject01"] = np.concatenate([plates[0], plates[1][1:]])
+    duration = time[-1] - time[0]
+    cycle_time = np.concatenate([time, time[1:] + duration])
+    return pd.DataFrame(columns, index=_percent_index(cycle_time, time[0], duration))
+
+
 def _fraction_above(time: np.ndarray, values: np.ndarray, threshold: float) -> float:
     """Share of [time[0], time[-1]] where the (linearly interpolated) values exceed threshold."""
     fine = np.linspace(time[0], time[-1], 20001)
@@ -434,10 +514,9 @@ def gait_metrics(ap: AndersonPandy3D, solution) -> dict[str, Any]:
     regularization = {k: v for k, v in terms.items() if k in ("control_effort", "accelerations")}
     objective = float(solution.objective)
     # ground reactions: the full cycle's right foot = right over the half, then left (mirror)
-    feet = foot_loads(ap.tracking, solution)
-    right, left = feet["right"]["fy"].to_numpy(), feet["left"]["fy"].to_numpy()
-    cycle_time = np.concatenate([time - time[0], time[1:] - time[0] + duration])
-    cycle_fy = np.concatenate([right, left[1:]])
+    forces = foot_force_cycle(ap, solution)
+    cycle_time = forces.index.to_numpy() / 100.0 * 2.0 * duration
+    cycle_fy = forces["vertical_predicted"].to_numpy()
     stance = _fraction_above(cycle_time, cycle_fy, 20.0)
     loaded = cycle_fy > 20.0
     peaks: dict[str, Any] = {}
@@ -458,15 +537,11 @@ def gait_metrics(ap: AndersonPandy3D, solution) -> dict[str, Any]:
             and peaks["midstance_minimum_bw"] < min(peaks["first_peak_bw"],
                                                     peaks["second_peak_bw"]))
     # sagittal angles vs subject01 over the full cycle (right over the half, then left)
-    reference_q, _, _ = ap.tracking.reference.at(time)
+    predicted, measured = right_leg_angle_cycle(ap, solution, SAGITTAL)
     sagittal = {}
     for name in SAGITTAL:
-        partner = name[:-2] + "_l"
-        j, k = model.coordinate_index(name), model.coordinate_index(partner)
-        ours = np.rad2deg(np.concatenate([q[:, j], q[1:, k]]))
-        theirs = np.rad2deg(np.concatenate([reference_q[:, j], reference_q[1:, k]]))
-        sagittal[name] = {"correlation": float(np.corrcoef(ours, theirs)[0, 1]),
-                          "rms_degrees": float(np.sqrt(np.mean((ours - theirs)**2)))}
+        fit = agreement(predicted[name].to_numpy(), measured[name].to_numpy())
+        sagittal[name] = {"correlation": fit["correlation"], "rms_degrees": fit["rms"]}
     passive, axes = passive_torques_function(model)
     speeds = solution.states[[n for n in layout.state_names[model.n_coordinates:
                                                               2 * model.n_coordinates]]]

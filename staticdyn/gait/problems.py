@@ -214,6 +214,9 @@ class GaitProblem:
     #: completes a guess read from a file for this problem (:func:`complete_guess`); None: the
     #: generic completion (tendon forces, displacement parameter).
     guess_completion: Callable[[Guess], Guess] | None = field(default=None, repr=False)
+    #: IPOPT iterations a solve of this problem is expected to take (measured at its default
+    #: mesh): the progress display's estimate of the time left; None: no estimate.
+    expected_iterations: int | None = None
 
     def solve(self, mesh_intervals: int | Sequence[float] | None = None, **options: Any):
         """:func:`staticdyn.ocp.solve` of the problem with its IPOPT settings
@@ -223,6 +226,7 @@ class GaitProblem:
 
         ipopt = {**self.ipopt_options, **(options.pop("ipopt_options", None) or {})}
         options.setdefault("method", self.method)
+        options.setdefault("expected_iterations", self.expected_iterations)
         return solve(self.problem, mesh_intervals or self.mesh_intervals, ipopt_options=ipopt,
                      **options)
 
@@ -533,6 +537,9 @@ class AndersonPandy2DSpec:
     acceleration_regularization: float = 1e-5
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     mesh_intervals: int = 50
+    #: typical IPOPT iterations at the default mesh (docs/robust_optima.md): the progress
+    #: display's estimate of the time left
+    expected_iterations: int | None = 450
     method: str = "hermite-simpson"
 
 
@@ -642,4 +649,5 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
                    + ("initial joint states of the reference gait"
                       if initial_joint_states == "reference" else "free initial states"))
     return GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
-                       mesh_intervals=spec.mesh_intervals, method=spec.method)
+                       mesh_intervals=spec.mesh_intervals, method=spec.method,
+                       expected_iterations=spec.expected_iterations)

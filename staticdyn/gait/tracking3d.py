@@ -111,6 +111,9 @@ class Tracking3DSpec:
     mesh_intervals: int = 25
     method: str = "hermite-simpson"
     ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_strategy": "adaptive"})
+    #: typical IPOPT iterations at the default mesh (docs/subject01_3d.md): the progress
+    #: display's estimate of the time left
+    expected_iterations: int | None = 55
 
 
 PELVIS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty",
@@ -345,7 +348,8 @@ def tracking_problem(spec: Tracking3DSpec | None = None, *, guess: bool | Guess 
                    "sign-aware symmetry, pelvis "
                    + ("residuals" if spec.pelvis_residuals > 0 else "unactuated"))
     gait = GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
-                       mesh_intervals=spec.mesh_intervals, method=spec.method)
+                       mesh_intervals=spec.mesh_intervals, method=spec.method,
+                       expected_iterations=spec.expected_iterations)
     tracking = Tracking3D(gait, spec, reference, mirror, speed)
     return tracking.with_outputs()
 

@@ -257,7 +257,8 @@ def solve_transcription(transcription: Transcription, *, guess: Guess | None = N
                         solver_options: Mapping[str, Any] | None = None,
                         setup_seconds: float = 0.0,
                         node_derivatives: bool = True,
-                        blas_threads: int | None = 1) -> DynamicSolution:
+                        blas_threads: int | None = 1,
+                        expected_iterations: int | None = None) -> DynamicSolution:
     """Solve an already transcribed problem; see :func:`solve` for the parameters.
 
     ``expand`` converts the whole NLP to SX (unrolls the mapped functions: faster
@@ -302,7 +303,8 @@ def solve_transcription(transcription: Transcription, *, guess: Guess | None = N
         if progress:
             from staticdyn.progress import Progress
 
-            display = callback.progress = Progress(problem.name, unit="it")
+            display = callback.progress = Progress(problem.name, unit="it",
+                                                   total=expected_iterations)
         try:
             result = solver(x0=w0, lbx=transcription.variable_lower,
                             ubx=transcription.variable_upper,
@@ -369,7 +371,8 @@ def solve(problem: OptimalControlProblem, mesh_intervals: int | Sequence[float] 
           ipopt_options: Mapping[str, Any] | None = None, *, guess: Guess | None = None,
           expand: bool = False, solver_options: Mapping[str, Any] | None = None,
           parallelization: str = "serial", node_derivatives: bool = True,
-          blas_threads: int | None = 1) -> DynamicSolution:
+          blas_threads: int | None = 1,
+          expected_iterations: int | None = None) -> DynamicSolution:
     """Transcribe ``problem`` by direct collocation and solve it with IPOPT.
 
     Parameters
@@ -395,6 +398,8 @@ def solve(problem: OptimalControlProblem, mesh_intervals: int | Sequence[float] 
         MUMPS's fronts on these problems are a few hundred wide, too small to gain from
         threads, and a multithreaded OpenBLAS spends much of MUMPS's time in the kernel
         (docs/solver_settings.md); None leaves the setting alone.
+    expected_iterations : iterations the solve is expected to take: the progress display then
+        estimates the time left (IPOPT's own count decides when it stops).
 
     Returns
     -------
@@ -410,7 +415,8 @@ def solve(problem: OptimalControlProblem, mesh_intervals: int | Sequence[float] 
         constraint_tolerance=constraint_tolerance, max_iterations=max_iterations,
         progress=progress, log_file=log_file, ipopt_options=ipopt_options, expand=expand,
         solver_options=solver_options, setup_seconds=wallclock.perf_counter() - start,
-        node_derivatives=node_derivatives, blas_threads=blas_threads)
+        node_derivatives=node_derivatives, blas_threads=blas_threads,
+        expected_iterations=expected_iterations)
 
 
 def _identifier(name: str) -> str:
