@@ -26,6 +26,24 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
+def solve_split(solve_seconds: float, iterations: int, statistics: dict, log: Path) -> dict:
+    """One IPOPT run's time split: iterations, s/iteration, function evaluations (f, g, ∇f,
+    Jacobian, Hessian, from CasADi's statistics), the rest (MUMPS + IPOPT) and the problem
+    size (from IPOPT's log)."""
+    evaluations = {k[len("t_wall_nlp_"):]: float(v) for k, v in statistics.items()
+                   if k.startswith("t_wall_nlp_") and v}
+    text = log.read_text() if log.is_file() else ""
+    size = {m["name"].strip(): int(m["value"]) for m in re.finditer(
+        r"^(?P<name>Total number of variables|Total number of equality constraints|"
+        r"Number of nonzeros in equality constraint Jacobian|"
+        r"Number of nonzeros in Lagrangian Hessian)\.*:\s+(?P<value>\d+)", text, re.M)}
+    return {"iterations": iterations, "solve_seconds": solve_seconds,
+            "seconds_per_iteration": solve_seconds / max(1, iterations),
+            "function_evaluation_seconds": evaluations,
+            "other_seconds (MUMPS + IPOPT)": solve_seconds - sum(evaluations.values()),
+            "size": size}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", type=int, default=None)
@@ -47,24 +65,13 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     log = args.out / "ipopt.log"
     solution = tracking.solve(args.mesh, log_file=log, ipopt_options=ipopt, progress=False)
-    stats = solution.solver_statistics
     summary = write_outputs(tracking, solution, args.out)
-    evaluations = {k[len("t_wall_nlp_"):]: float(v) for k, v in stats.items()
-                   if k.startswith("t_wall_nlp_") and v}
-    text = log.read_text()
-    size = {m["name"].strip(): int(m["value"]) for m in re.finditer(
-        r"^(?P<name>Total number of variables|Total number of equality constraints|"
-        r"Number of nonzeros in equality constraint Jacobian|"
-        r"Number of nonzeros in Lagrangian Hessian)\.*:\s+(?P<value>\d+)", text, re.M)}
     result = {
         "build_seconds": build, "setup_seconds": solution.setup_seconds,
-        "solve_seconds": solution.solve_seconds,
         "wall_seconds": build + solution.setup_seconds + solution.solve_seconds,
-        "iterations": solution.iterations,
-        "seconds_per_iteration": solution.solve_seconds / max(1, solution.iterations),
-        "function_evaluation_seconds": evaluations,
-        "other_seconds (MUMPS + IPOPT)": solution.solve_seconds - sum(evaluations.values()),
-        "size": size, "load_average": [load, os.getloadavg()], "cpu": cpu_model(), **summary,
+        **solve_split(solution.solve_seconds, solution.iterations,
+                      solution.solver_statistics, log),
+        "load_average": [load, os.getloadavg()], "cpu": cpu_model(), **summary,
     }
     (args.out / "benchmark.json").write_text(json.dumps(result, indent=2))
     print(json.dumps(result, indent=2))

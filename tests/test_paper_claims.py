@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
 import pytest
 
 from staticdyn.compare.pipeline import run_comparison
@@ -45,10 +44,9 @@ def test_static_and_dynamic_muscle_forces_are_close(comparison):
 
 
 def test_muscle_physiology_matters_less_than_static_vs_dynamic(comparison):
-    ideal = comparison.static_muscle_forces["ideal"]
-    flv = comparison.static_muscle_forces["flv"]
-    f0 = np.array([comparison.max_isometric_force[m] for m in ideal.columns])
-    between = np.mean(np.sqrt(np.mean(((flv - ideal).to_numpy() / f0) ** 2, axis=0)))
+    from staticdyn.compare.figures import static_rms_between
+
+    between = float(static_rms_between(comparison).mean())  # mean RMS(F_flv − F_ideal)/F0
     table = comparison.muscle_table
     # A&P: FLV and ideal static solutions differ less than either differs from the dynamic one.
     # measured: 0.019 F0 between them against 0.044 / 0.053; full: 0.018 against 0.048 / 0.057

@@ -75,6 +75,7 @@ from staticdyn.gait.tracking3d import (
     prepared_model,
     tracking_guess,
     tracking_reference,
+    with_initial_joint_states,
     write_outputs,
 )
 from staticdyn.ocp.problem import (
@@ -245,19 +246,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
     states, controls, layout = gait_variables(model, _coordinate_bounds(model, reference, mirror),
                                               tendon=spec.tendon, skeletal_dynamics="implicit")
     t0, t1 = reference.window
-    q0, qd0, _ = reference.at(np.array([t0]))
-    fixed = []
     if spec.initial_joint_states == "reference":
-        fixed = [c.name for c in model.coordinates
-                 if not c.name.startswith("pelvis_") or c.name in spec.fixed_pelvis]
-        for k, variable in enumerate(states):
-            parts = variable.name.split("/")
-            if variable.name.startswith("/jointset/") and parts[-2] in model.coordinate_names:
-                coordinate, kind = parts[-2], parts[-1]
-                j = model.coordinate_index(coordinate)
-                if coordinate in fixed or (coordinate == "pelvis_tx" and kind == "value"):
-                    value = float((q0 if kind == "value" else qd0)[0, j])
-                    states[k] = replace(variable, initial_lower=value, initial_upper=value)
+        states = with_initial_joint_states(states, model, reference, spec.fixed_pelvis)
     passive, ligament_axes = passive_torques_function(model)
     symmetry = half_cycle_symmetry(
         layout, states, controls,
@@ -341,7 +331,17 @@ def complete_ap_guess(layout: GaitLayout, guess: Guess) -> Guess:
 #: iterations, 622 s, 2.1 s/iteration, violation 8.5e-3).
 PREDICTIVE_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-4,
                     "hessian_approximation": "limited-memory",
-                    "limited_memory_aug_solver": "extended"}
+                    "limited_memory_aug_solver": "extended",
+                    **{f"acceptable_{k}": v for k, v in (
+                        ("tol", 0.1), ("obj_change_tol", 1e-5), ("constr_viol_tol", 1e-4),
+                        ("iter", 10))}}
+# L-BFGS's tail: the objective settles to 6 digits long before the dual infeasibility reaches
+# tol (measured at 5 intervals: 9.6621 from iteration ~180 to 600+, dual infeasibility
+# 6e-3 to 1, docs/ap2001_3d.md). So the stage also stops, as Solved_To_Acceptable_Level (said
+# so in the summary and on the CLI's last line), after 10 consecutive iterations that are
+# feasible (violation ≤ 1e-4, the acceptance's bound), change the objective by ≤ 1e-5
+# relative and have a scaled NLP error ≤ 0.1 (complementarity: IPOPT's acceptable 1e-2; the
+# monotone barrier stays at μ₀ = 1e-4 under L-BFGS).
 #: Iterations each stage typically takes at 25 intervals (docs/ap2001_3d.md): the progress
 #: display's estimate of the time left.
 EXPECTED_ITERATIONS = {"feasibility": 195, "predictive": 470}
@@ -393,7 +393,10 @@ def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
                                     "solve_seconds": first.solve_seconds,
                                     "setup_seconds": first.setup_seconds,
                                     "max_constraint_violation":
-                                        first.max_constraint_violation}
+                                        first.max_constraint_violation,
+                                    # CasADi's wall times of the stage (function evaluations)
+                                    **{k: v for k, v in (first.solver_statistics or {}).items()
+                                       if k.startswith("t_wall_")}}
             return replace(solution, solver_statistics=statistics,
                            solve_seconds=solution.solve_seconds + first.solve_seconds,
                            setup_seconds=solution.setup_seconds + first.setup_seconds)

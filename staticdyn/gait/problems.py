@@ -70,6 +70,12 @@ PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive",
 #: (:func:`solve_named_problem`; the CLI and the report solve it first).
 GUESS_PROBLEM = {"moco-2d-predictive": "moco-2d-tracking", "ap2001-2d": "moco-2d-tracking",
                  "ap2001-3d": "subject01-3d-tracking"}
+#: Options of the guess problem's solve, per problem (:func:`build_problem` options):
+#: ap2001-3d's guess tracks subject01 with the same initial joint states fixed as ap2001-3d
+#: itself, so its solution starts the feasibility stage with no initial-state violation
+#: (measured at 5 intervals: the feasibility stage 90 iterations instead of 221;
+#: docs/ap2001_3d.md).
+GUESS_OPTIONS: dict[str, dict[str, str]] = {"ap2001-3d": {"initial_joint_states": "reference"}}
 
 #: Skeletal dynamics each problem is built with by default (``build_problem``).
 #: moco-2d-metabolics is multimodal (optima that differ in co-contraction, 0.7 % apart in the
@@ -97,7 +103,8 @@ PROBLEM_OPTIONS: dict[str, dict[str, tuple[str, ...]]] = {
                                  "anderson1999"),
                   "tendon": ("compliant", "rigid"), "skeletal_dynamics": ("implicit",),
                   "initial_joint_states": ("reference", "free")},
-    "subject01-3d-tracking": {},  # its spec (staticdyn.gait.tracking3d) holds every choice
+    # its spec (staticdyn.gait.tracking3d) holds every other choice
+    "subject01-3d-tracking": {"initial_joint_states": ("free", "reference")},
     "ap2001-3d": {},  # its spec (staticdyn.gait.ap2001_3d) holds every choice
 }
 
@@ -340,6 +347,7 @@ def build_problem(name: str, *, guess_solution=None,
 
         module, function = REGISTERED[name].split(":")
         given = {"guess_solution": guess_solution} if guess_solution is not None else {}
+        given.update({k: v for k, v in options.items() if v is not None})  # spec fields
         return replace(getattr(importlib.import_module(module), function)(name, **given),
                        options=options)
     spec = SPECS[name]

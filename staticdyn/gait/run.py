@@ -17,7 +17,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from staticdyn.gait.problems import GUESS_PROBLEM, GaitProblem, build_problem, complete_guess
+from staticdyn.gait.problems import (
+    GUESS_OPTIONS,
+    GUESS_PROBLEM,
+    GaitProblem,
+    build_problem,
+    complete_guess,
+)
 from staticdyn.ocp.problem import Guess
 from staticdyn.ocp.solution import DynamicSolution
 
@@ -104,7 +110,8 @@ def solve_named_problem(name: str, mesh_intervals: int | None = None, *,
     strategy: dict[str, Any] = {"starts": 1, "restarts": 0}
     guess_problem = GUESS_PROBLEM.get(name)
     if guess_file is None and guess_solution is None and guess_problem is not None:
-        first = build_problem(guess_problem)
+        guess_options = GUESS_OPTIONS.get(name, {})
+        first = build_problem(guess_problem, **guess_options)
         if say is not None:
             say(f"solving {guess_problem} first, for the guess "
                 f"({mesh_intervals or first.mesh_intervals} intervals)")
@@ -119,7 +126,8 @@ def solve_named_problem(name: str, mesh_intervals: int | None = None, *,
             first_options["method"] = method
         guess_solution = first.solve(mesh_intervals, progress=progress, log_file=guess_log,
                                      guess=first_guess, **first_options)
-        strategy.update(guess=f"{guess_problem} solution",
+        strategy.update(guess=f"{guess_problem} solution" + "".join(
+                            f", {k}={v}" for k, v in guess_options.items()),
                         guess_status=guess_solution.status,
                         guess_iterations=guess_solution.iterations,
                         guess_solve_seconds=guess_solution.solve_seconds)

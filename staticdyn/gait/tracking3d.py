@@ -86,6 +86,8 @@ class Tracking3DSpec:
     pelvis_residuals : weight of the pelvis residual actuators' ∫ Σ u² (0: no residuals).
     residual_optimal_force : N m / N per unit control of the pelvis residuals.
     mirror_overrides : coordinate → (partner, sign), replacing the model-derived entries.
+    initial_joint_states : "free", or "reference": the joint angles and speeds at t0 fixed to
+        the reference's (:func:`with_initial_joint_states`, as ``ap2001-3d`` fixes them).
     mesh_intervals, method : the default transcription.
     ipopt : IPOPT options.
     """
@@ -108,6 +110,7 @@ class Tracking3DSpec:
     pelvis_residuals: float = 0.0
     residual_optimal_force: float = 100.0
     mirror_overrides: dict[str, tuple[str, float]] = field(default_factory=dict)
+    initial_joint_states: str = "free"
     mesh_intervals: int = 25
     method: str = "hermite-simpson"
     ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_strategy": "adaptive"})
@@ -205,6 +208,29 @@ def _coordinate_bounds(model: Model, reference: TrackingReference, mirror: Mirro
         bounds[name] = (min(bounds[name][0], images[0]), max(bounds[name][1], images[1]))
     bounds["pelvis_ty"] = (0.7, 1.3)
     return bounds
+
+
+def with_initial_joint_states(states: list, model: Model, reference: TrackingReference,
+                              fixed_pelvis: tuple[str, ...] = ()) -> list:
+    """``states`` with every non-pelvis joint angle and speed at t0 bounded to the reference's
+    (subject01 at right heel strike: A&P 2001 took their initial state from data), and
+    pelvis_tx(t0) fixed (the translation null space); the other pelvis values and speeds
+    free unless named in ``fixed_pelvis``."""
+    from dataclasses import replace as _replace
+
+    q0, qd0, _ = reference.at(np.array([reference.window[0]]))
+    fixed = [c.name for c in model.coordinates
+             if not c.name.startswith("pelvis_") or c.name in fixed_pelvis]
+    states = list(states)
+    for k, variable in enumerate(states):
+        parts = variable.name.split("/")
+        if variable.name.startswith("/jointset/") and parts[-2] in model.coordinate_names:
+            coordinate, kind = parts[-2], parts[-1]
+            j = model.coordinate_index(coordinate)
+            if coordinate in fixed or (coordinate == "pelvis_tx" and kind == "value"):
+                value = float((q0 if kind == "value" else qd0)[0, j])
+                states[k] = _replace(variable, initial_lower=value, initial_upper=value)
+    return states
 
 
 def _tracking_weights(spec: Tracking3DSpec, model: Model) -> np.ndarray:
@@ -307,6 +333,11 @@ def tracking_problem(spec: Tracking3DSpec | None = None, *, guess: bool | Guess 
     states, controls, layout = gait_variables(model,
                                               _coordinate_bounds(model, reference, mirror),
                                               tendon=spec.tendon, skeletal_dynamics="implicit")
+    if spec.initial_joint_states == "reference":
+        states = with_initial_joint_states(states, model, reference)
+    elif spec.initial_joint_states != "free":
+        raise ValueError(f"initial_joint_states must be 'free' or 'reference', not "
+                         f"{spec.initial_joint_states!r}")
     passive, ligament_axes = passive_torques_function(model)
     t0, t1 = reference.window
     body_weight = model.total_mass * float(np.linalg.norm(model.gravity))
