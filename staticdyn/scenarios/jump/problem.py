@@ -1,0 +1,190 @@
+"""The maximum-height jump as an :class:`~staticdyn.ocp.OptimalControlProblem`, its initial
+guesses, and its solve.
+
+From the static crouch (fixed initial state) to lift-off at a free final time: maximise the
+apex height of the centre of mass, y + ẏ²/2g at lift-off (seed Eq. 15, Pandy et al. 1990's
+form), subject to the dynamics (seed Eqs. 1, 11, 12: explicit skeletal dynamics, A&P 2001 Eq. 2
+activation, the fiber velocity an implicit control), the tendon-equilibrium residuals, a
+non-negative vertical ground force and, at the final time, a zero one (seed Eq. 17).
+"""
+
+from __future__ import annotations
+
+import time as wallclock
+from dataclasses import dataclass
+
+import casadi
+import numpy as np
+
+from staticdyn.ocp import (
+    DynamicSolution,
+    EndpointConstraint,
+    EndpointGoal,
+    Guess,
+    OptimalControlProblem,
+    PathConstraint,
+    Variable,
+    solve,
+)
+from staticdyn.scenarios.jump.model import COORDINATES, JumpModel
+from staticdyn.scenarios.jump.simulate import Simulation
+
+__all__ = ["GUESSES", "JumpSolve", "jump_problem", "jump_guess", "solve_jump",
+           "DEFAULT_MESH_INTERVALS"]
+
+#: Named initial guesses (docs/scenarios/jump.md): the crouch held, a straight line from the
+#: crouch to upright, the seed's hand-set baseline simulation.
+GUESSES = ("crouch", "linear", "baseline")
+DEFAULT_MESH_INTERVALS = 40
+
+
+def _node_function(model: JumpModel, name: str, expression_of) -> casadi.Function:
+    x = casadi.SX.sym("x", len(model.state_names))
+    u = casadi.SX.sym("u", len(model.control_names))
+    p = casadi.SX.sym("p", 0)
+    t = casadi.SX.sym("t")
+    return casadi.Function(name, [x, u, p, t], [expression_of(x, u)])
+
+
+def jump_problem(model: JumpModel) -> OptimalControlProblem:
+    """The optimal-control problem of the jump (states, controls as in :mod:`.model`).
+
+    Returns
+    -------
+    OptimalControlProblem with free final time in ``spec.final_time_bounds`` s.
+    """
+    spec, n = model.spec, model.n_muscles
+    x0 = model.initial_state()
+    weight = spec.total_mass * spec.gravity
+    states = []
+    bounds = {"foot_angle": (-0.2, 1.6), "ankle_angle": (-1.0, 1.2), "knee_angle": (-2.6, 0.3)}
+    for i, name in enumerate(COORDINATES):
+        low, high = bounds[name]
+        states.append(Variable(name, low, high, x0[i], x0[i], scale=1.0))
+    for i, name in enumerate(COORDINATES):
+        states.append(Variable(f"{name}_speed", -40.0, 40.0, 0.0, 0.0, scale=10.0))
+    for i, muscle in enumerate(spec.muscle_names):
+        states.append(Variable(f"{muscle}_activation", spec.minimum_activation, 1.0,
+                               x0[6 + i], x0[6 + i]))
+    for i, muscle in enumerate(spec.muscles):
+        lowest = max(0.2, np.sin(muscle.pennation_angle_at_optimal) + 0.02)
+        states.append(Variable(f"{muscle.name}_fiber_length", lowest, 1.8, x0[6 + n + i],
+                               x0[6 + n + i]))
+    controls = ([Variable(f"{m}_excitation", 0.0, 1.0) for m in spec.muscle_names]
+                + [Variable(f"{m}_fiber_velocity", -1.0, 1.0) for m in spec.muscle_names])
+
+    dynamics = _node_function(model, "jump_xdot", model.dynamics)
+    residual = _node_function(model, "jump_equilibrium", model.residual)
+    force = _node_function(model, "jump_vertical_force", lambda x, u: model.outputs(x, u)[0])
+    path = [PathConstraint("tendon equilibrium", residual, 0.0, 0.0,
+                           labels=list(spec.muscle_names)),
+            PathConstraint("vertical ground force", force, 0.0, np.inf, labels=["F_y"],
+                           scale=weight)]
+
+    end = [casadi.SX.sym(name, size) for name, size in
+           (("x0", len(states)), ("xf", len(states)), ("u0", len(controls)),
+            ("uf", len(controls)), ("p", 0), ("t0", 1), ("tf", 1))]
+    lift_off = casadi.Function("jump_lift_off", end,
+                               [model.outputs(end[1], end[3])[0]])
+    goal_inputs = [end[0], end[1], end[4], end[5], end[6]]
+    apex = casadi.Function("jump_apex_goal", goal_inputs, [-model.apex(end[1])])
+    return OptimalControlProblem(
+        name="max-height-jump", states=states, controls=controls, parameters=(),
+        dynamics=dynamics, path_constraints=path,
+        goals=[EndpointGoal("apex height", apex, weight=10.0)],
+        endpoint_constraints=[EndpointConstraint("lift-off", lift_off, 0.0, 0.0,
+                                                 labels=["F_y(t_f)"], scale=weight)],
+        final_time=spec.final_time_bounds,
+        derivative_controls=[f"{m}_fiber_velocity" for m in spec.muscle_names])
+
+
+def jump_guess(model: JumpModel, kind: str, baseline: Simulation | None = None) -> Guess:
+    """One of :data:`GUESSES`.
+
+    ``crouch``: the crouch held for 0.4 s, excitations 0.3; ``linear``: q from the crouch to
+    upright (ankle 20° plantarflexed) in 0.35 s, extensors' excitations 0.8, flexors' 0.1;
+    ``baseline``: the seed's hand-set simulation up to its lift-off (``baseline`` required).
+    """
+    spec, n = model.spec, model.n_muscles
+    x0 = model.initial_state()
+    names = tuple(model.state_names)
+    controls = tuple(model.control_names)
+    if kind == "crouch":
+        time = np.array([0.0, 0.4])
+        states = np.vstack([x0, x0])
+        u = np.zeros((2, 2 * n))
+        u[:, :n] = 0.3
+        return Guess(time, states, u, state_names=names, control_names=controls)
+    if kind == "linear":
+        time = np.linspace(0.0, 0.35, 11)
+        target = np.array([0.3, -0.35, 0.0])
+        fraction = time[:, None] / time[-1]
+        q = model.crouch + fraction * (target - model.crouch)
+        qd = np.broadcast_to((target - model.crouch) / time[-1], q.shape)
+        extensor = np.array([m.ankle_moment_arm < 0 or m.knee_moment_arm > 0
+                             for m in spec.muscles])
+        excitation = np.where(extensor, 0.8, 0.1)
+        a = spec.minimum_activation + fraction * (excitation - spec.minimum_activation)
+        fibers = np.broadcast_to(x0[6 + n:], (time.size, n))
+        states = np.hstack([q, qd, a, fibers])
+        u = np.hstack([np.broadcast_to(excitation, (time.size, n)), np.zeros((time.size, n))])
+        return Guess(time, states, u, state_names=names, control_names=controls)
+    if kind == "baseline":
+        if baseline is None:
+            raise ValueError("the 'baseline' guess needs the baseline simulation")
+        keep = np.concatenate([[True], np.diff(baseline.time) > 1e-6])
+        time = baseline.time[keep]
+        states = baseline.states.to_numpy()[keep]
+        velocity = np.array([np.asarray(model.solved_velocity(x)).reshape(-1) for x in states])
+        u = np.hstack([baseline.excitations.to_numpy()[keep], np.clip(velocity, -1, 1)])
+        return Guess(time, states, u, state_names=names, control_names=controls)
+    raise ValueError(f"unknown guess {kind!r}; expected one of {', '.join(GUESSES)}")
+
+
+@dataclass(frozen=True)
+class JumpSolve:
+    """A solved jump: the solution, its guess and the derived numbers.
+
+    Attributes
+    ----------
+    solution : the IPOPT result (always the last iterate).
+    guess : name of the initial guess.
+    apex_height, jump_height : m (jump height = apex − upright standing COM height).
+    lift_off_time : s.
+    """
+
+    solution: DynamicSolution
+    guess: str
+    apex_height: float
+    jump_height: float
+    lift_off_time: float
+    wall_seconds: float
+
+
+def solve_jump(model: JumpModel, guess: str = "linear", *, baseline: Simulation | None = None,
+               mesh_intervals: int = DEFAULT_MESH_INTERVALS, method: str = "hermite-simpson",
+               max_iterations: int = 3000, progress: bool = True,
+               tolerance: float = 1e-6) -> JumpSolve:
+    """Solve the jump from one named guess.
+
+    Parameters
+    ----------
+    model : the jump model.
+    guess : one of :data:`GUESSES`.
+    baseline : the seed baseline simulation (for the ``baseline`` guess).
+    mesh_intervals, method : the transcription.
+    max_iterations, tolerance : IPOPT's (the constraint tolerance is 1e-6 as well).
+
+    Returns
+    -------
+    JumpSolve
+    """
+    start = wallclock.perf_counter()
+    problem = jump_problem(model)
+    solution = solve(problem, mesh_intervals, method, tolerance=tolerance,
+                     constraint_tolerance=tolerance, max_iterations=max_iterations,
+                     progress=progress, guess=jump_guess(model, guess, baseline))
+    final = solution.states.iloc[-1].to_numpy()
+    apex = float(model.apex(final))
+    return JumpSolve(solution, guess, apex, apex - model.standing_com_height,
+                     solution.final_time, wallclock.perf_counter() - start)
