@@ -29,12 +29,15 @@ from staticdyn.ocp import (
 from staticdyn.scenarios.jump.model import COORDINATES, JumpModel
 from staticdyn.scenarios.jump.simulate import Simulation
 
-__all__ = ["GUESSES", "JumpSolve", "jump_problem", "jump_guess", "solve_jump",
+__all__ = ["GUESSES", "DEFAULT_GUESSES", "JumpSolve", "jump_problem", "jump_guess", "solve_jump",
            "DEFAULT_MESH_INTERVALS"]
 
-#: Named initial guesses (docs/scenarios/jump.md): the crouch held, a straight line from the
-#: crouch to upright, the seed's hand-set baseline simulation.
-GUESSES = ("crouch", "linear", "baseline")
+#: Named initial guesses (docs/scenarios/jump.md): the crouch held with weak or strong
+#: excitations, the seed's hand-set baseline simulation, a straight line from the crouch to
+#: upright (which converges to another, lower, local optimum: reported, not used by default).
+GUESSES = ("crouch", "crouch-strong", "baseline", "linear")
+#: The guesses ``staticdyn scenario jump`` solves from.
+DEFAULT_GUESSES = ("crouch", "crouch-strong", "baseline")
 DEFAULT_MESH_INTERVALS = 40
 
 
@@ -62,7 +65,8 @@ def jump_problem(model: JumpModel) -> OptimalControlProblem:
         low, high = bounds[name]
         states.append(Variable(name, low, high, x0[i], x0[i], scale=1.0))
     for i, name in enumerate(COORDINATES):
-        states.append(Variable(f"{name}_speed", -40.0, 40.0, 0.0, 0.0, scale=10.0))
+        lowest = 0.0 if spec.squat_jump and name == "knee_angle" else -40.0
+        states.append(Variable(f"{name}_speed", lowest, 40.0, 0.0, 0.0, scale=10.0))
     for i, muscle in enumerate(spec.muscle_names):
         states.append(Variable(f"{muscle}_activation", spec.minimum_activation, 1.0,
                                x0[6 + i], x0[6 + i]))
@@ -101,7 +105,8 @@ def jump_problem(model: JumpModel) -> OptimalControlProblem:
 def jump_guess(model: JumpModel, kind: str, baseline: Simulation | None = None) -> Guess:
     """One of :data:`GUESSES`.
 
-    ``crouch``: the crouch held for 0.4 s, excitations 0.3; ``linear``: q from the crouch to
+    ``crouch``: the crouch held for 0.4 s, excitations 0.3; ``crouch-strong``: held for
+    0.25 s, excitations 0.9; ``linear``: q from the crouch to
     upright (ankle 20° plantarflexed) in 0.35 s, extensors' excitations 0.8, flexors' 0.1;
     ``baseline``: the seed's hand-set simulation up to its lift-off (``baseline`` required).
     """
@@ -109,11 +114,11 @@ def jump_guess(model: JumpModel, kind: str, baseline: Simulation | None = None) 
     x0 = model.initial_state()
     names = tuple(model.state_names)
     controls = tuple(model.control_names)
-    if kind == "crouch":
-        time = np.array([0.0, 0.4])
+    if kind in ("crouch", "crouch-strong"):
+        time = np.array([0.0, 0.4 if kind == "crouch" else 0.25])
         states = np.vstack([x0, x0])
         u = np.zeros((2, 2 * n))
-        u[:, :n] = 0.3
+        u[:, :n] = 0.3 if kind == "crouch" else 0.9
         return Guess(time, states, u, state_names=names, control_names=controls)
     if kind == "linear":
         time = np.linspace(0.0, 0.35, 11)
@@ -161,7 +166,7 @@ class JumpSolve:
     wall_seconds: float
 
 
-def solve_jump(model: JumpModel, guess: str = "linear", *, baseline: Simulation | None = None,
+def solve_jump(model: JumpModel, guess: str = "crouch", *, baseline: Simulation | None = None,
                mesh_intervals: int = DEFAULT_MESH_INTERVALS, method: str = "hermite-simpson",
                max_iterations: int = 3000, progress: bool = True,
                tolerance: float = 1e-6) -> JumpSolve:

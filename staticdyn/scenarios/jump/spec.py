@@ -125,6 +125,8 @@ class JumpSpec:
         when it has not left the ground after the 6 intervals.
     final_time_bounds : s, the free lift-off time.
     sequence : (muscle, intervals on) pairs of the hand-set baseline (seed §4.3).
+    squat_jump : the knee only extends (knee speed ≥ 0): a squat jump from the static crouch,
+        no countermovement (which the optimizer otherwise finds from some guesses).
     """
 
     segments: tuple[SegmentSpec, ...] = SEED_SEGMENTS
@@ -149,8 +151,9 @@ class JumpSpec:
     passive_fiber_strain_at_one_norm_force: float = 0.6
     baseline_interval: float = 0.1
     baseline_extra_time: float = 0.5
-    final_time_bounds: tuple[float, float] = (0.05, 1.5)
+    final_time_bounds: tuple[float, float] = (0.1, 0.8)
     sequence: tuple[tuple[str, tuple[int, ...]], ...] = SEED_SEQUENCE
+    squat_jump: bool = True
 
     def __post_init__(self) -> None:
         from staticdyn.errors import DataError
