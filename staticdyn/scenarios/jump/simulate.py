@@ -93,9 +93,7 @@ def simulate(model: JumpModel, excitation: Callable[[float], np.ndarray], end_ti
         states.append(result.y[:, 1:].T)
         x = result.y[:, -1]
         if result.status == 1 and result.t_events[0].size:
-            lifted = True
-            times.append(result.t_events[0][:1])
-            states.append(result.y_events[0][:1])
+            lifted = True  # solve_ivp ends its output at the terminal event
             break
         if result.status < 0:
             break

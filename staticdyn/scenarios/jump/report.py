@@ -1,0 +1,237 @@
+"""``staticdyn scenario jump``'s run and output directory: the seed baseline, the optimum from
+several guesses, its forward-simulation check, static optimization beside it, the figures,
+``summary.json``, ``solution.sto`` and ``index.html`` (written staged: no half-written output).
+"""
+
+from __future__ import annotations
+
+import html
+import time as wallclock
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from staticdyn.scenarios.jump.model import COORDINATES, JumpModel, jump_model
+from staticdyn.scenarios.jump.problem import (
+    DEFAULT_GUESSES,
+    DEFAULT_MESH_INTERVALS,
+    JumpSolve,
+    solve_jump,
+)
+from staticdyn.scenarios.jump.simulate import interpolated_excitation, simulate, \
+    simulate_seed_baseline
+from staticdyn.scenarios.jump.spec import MUSCLE_ORDER_PROXIMAL_TO_DISTAL, JumpSpec
+from staticdyn.scenarios.jump.static_comparison import compare_with_static
+
+__all__ = ["ONSET_THRESHOLD", "onset_order", "run_jump"]
+
+#: An activation's onset: the first time it exceeds this (a_min = 0.01 at rest).
+ONSET_THRESHOLD = 0.2
+
+
+def onset_order(time: np.ndarray, activations: pd.DataFrame,
+                threshold: float = ONSET_THRESHOLD) -> list[dict]:
+    """Muscles in order of activation onset (first time a ≥ ``threshold``), s; muscles that
+    never reach it come last with ``onset_s`` None."""
+    onsets = []
+    for name in activations.columns:
+        above = np.flatnonzero(activations[name].to_numpy() >= threshold)
+        onsets.append({"muscle": name.removesuffix("_activation"),
+                       "onset_s": float(time[above[0]]) if above.size else None})
+    return sorted(onsets, key=lambda item: (item["onset_s"] is None, item["onset_s"] or 0.0))
+
+
+def _proximal_to_distal(order: list[dict]) -> bool:
+    """Whether the recruited muscles' onsets follow :data:`MUSCLE_ORDER_PROXIMAL_TO_DISTAL`
+    (knee muscles, GAS, ankle muscles), ties allowed."""
+    rank = {name: k for k, name in enumerate(MUSCLE_ORDER_PROXIMAL_TO_DISTAL)}
+    recruited = [item for item in order if item["onset_s"] is not None]
+    level = [0 if rank[item["muscle"]] <= 1 else 1 if item["muscle"] == "GAS" else 2
+             for item in recruited]
+    times = [item["onset_s"] for item in recruited]
+    pairs = [(level[i], times[i]) for i in range(len(level))]
+    return all(not (la < lb and ta > tb) for la, ta in pairs for lb, tb in pairs)
+
+
+def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, static: dict) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from staticdyn.atomic import atomic_path
+    from staticdyn.stick_figure import stick_figure_strip
+
+    spec, solution = model.spec, best.solution
+    time = solution.time
+    written = []
+
+    def save(figure, name):
+        path = directory / name
+        with atomic_path(path) as temporary:
+            figure.savefig(temporary, format="png", dpi=100)
+        plt.close(figure)
+        written.append(name)
+
+    figure, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
+    for ax, name in zip(axes.ravel(), spec.muscle_names, strict=True):
+        ax.plot(time, solution.controls[f"{name}_excitation"], color="0.6", label="excitation")
+        ax.plot(time, solution.states[f"{name}_activation"], color="tab:red", label="activation")
+        ax.set_title(name)
+        ax.set_ylim(-0.05, 1.05)
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8)
+    figure.suptitle(f"Optimal jump: excitations and activations (lift-off {best.lift_off_time:.3f}"
+                    " s)")
+    figure.tight_layout()
+    save(figure, "excitations_activations.png")
+
+    figure, ax = plt.subplots(figsize=(7, 4))
+    for name in COORDINATES:
+        ax.plot(time, np.degrees(solution.states[name]), label=f"{name} (optimum)")
+    for name in COORDINATES:
+        ax.plot(baseline.time, np.degrees(baseline.states[name]), linestyle="--",
+                label=f"{name} (seed baseline)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("angle (deg)")
+    ax.set_title("Joint angles: foot (heel rise +), ankle (dorsiflexion +), knee (extension +)")
+    ax.legend(fontsize=7, ncol=2)
+    figure.tight_layout()
+    save(figure, "joint_angles.png")
+
+    outputs = [model.outputs(x, u) for x, u in zip(solution.states.to_numpy(),
+                                                   solution.controls.to_numpy(), strict=True)]
+    force = np.array([float(o[0]) for o in outputs])
+    heel = np.array([float(o[1]) for o in outputs])
+    figure, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(time, force / (spec.total_mass * spec.gravity), label="vertical ground force")
+    ax.plot(time, heel / (spec.total_mass * spec.gravity), label="of which heel")
+    ax.axhline(0.0, color="0.6", linewidth=1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("force (body weights)")
+    ax.set_title("Ground force of the optimal jump (lift-off where it reaches zero)")
+    ax.legend(fontsize=8)
+    figure.tight_layout()
+    save(figure, "ground_force.png")
+
+    coordinates = solution.states[list(COORDINATES)]
+    stick_figure_strip(model.skeleton, coordinates, directory / "stick_figure.png", frames=8,
+                       views=("sagittal",), title="Optimal jump, crouch to lift-off")
+    written.append("stick_figure.png")
+
+    tables = static["tables"]
+    figure, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
+    for ax, name in zip(axes.ravel(), spec.muscle_names, strict=True):
+        ax.plot(time, tables["dynamic"][name], color="tab:red", label="dynamic optimum")
+        ax.plot(time, tables["ideal"][name], color="tab:blue", label="static, ideal")
+        ax.plot(time, tables["flv"][name], color="tab:green", linestyle="--",
+                label="static, FLV")
+        ax.set_title(name)
+        ax.set_ylim(-0.05, 1.05)
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8)
+    figure.suptitle("Activations: dynamic optimum vs static optimization on its motion")
+    figure.tight_layout()
+    save(figure, "static_vs_dynamic.png")
+    return written
+
+
+def _index_html(summary: dict, figures: Sequence[str]) -> str:
+    rows = "".join(f"<tr><td>{html.escape(str(key))}</td><td>{html.escape(str(value))}</td></tr>"
+                   for key, value in summary.items() if not isinstance(value, dict | list))
+    images = "".join(f'<figure><img src="{name}" alt="{name}"><figcaption>{name}</figcaption>'
+                     "</figure>" for name in figures)
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>max-height jump</title>"
+            "</head><body><section id='jump'><h2>Maximum-height jump (seed "
+            "max_height_jump.txt)</h2><table>" + rows + "</table>" + images
+            + "</section></body></html>\n")
+
+
+def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAULT_GUESSES,
+             mesh_intervals: int = DEFAULT_MESH_INTERVALS, progress: bool = True,
+             figures: bool = True) -> dict:
+    """Solve and write the jump scenario into ``out`` (replaced as a whole on success).
+
+    Parameters
+    ----------
+    spec : the jump (``body_mass`` None for the seed's leg alone).
+    out : the output directory.
+    guesses : named initial guesses (:data:`~.problem.GUESSES`), each solved; the best
+        converged one is the reported optimum.
+    mesh_intervals : of the Hermite–Simpson transcription.
+    figures : write the PNG figures and index.html.
+
+    Returns
+    -------
+    dict, the ``summary.json`` document.
+    """
+    from staticdyn.atomic import atomic_write_json, atomic_write_text, staged_directory
+    from staticdyn.io.storage import write_storage
+
+    started = wallclock.perf_counter()
+    model = jump_model(spec)
+    baseline = simulate_seed_baseline(model)
+    solves = [solve_jump(model, kind, baseline=baseline, mesh_intervals=mesh_intervals,
+                         progress=progress) for kind in guesses]
+    converged = [s for s in solves if s.solution.success] or solves
+    best = max(converged, key=lambda s: s.jump_height)
+    solution = best.solution
+    excitations = solution.controls[[f"{m}_excitation" for m in spec.muscle_names]]
+    check = simulate(model, interpolated_excitation(solution.time, excitations.to_numpy()),
+                     1.2 * best.lift_off_time, min_lift_off_time=0.5 * best.lift_off_time)
+    static = compare_with_static(model, solution)
+    activations = solution.states[[f"{m}_activation" for m in spec.muscle_names]]
+    order = onset_order(solution.time, activations)
+    heights = [s.jump_height for s in solves if s.solution.success]
+    summary = {
+        "scenario": "jump",
+        "body_mass_kg": spec.total_mass,
+        "point_mass_at_hip_kg": spec.point_mass,
+        "jump_height_m": best.jump_height,
+        "apex_height_m": best.apex_height,
+        "standing_com_height_m": model.standing_com_height,
+        "baseline_jump_height_m": baseline.jump_height,
+        "baseline_lifted_off": baseline.lifted_off,
+        "baseline_lift_off_time_s": baseline.lift_off_time,
+        "lift_off_time_s": best.lift_off_time,
+        "status": solution.status,
+        "iterations": solution.iterations,
+        "solve_seconds": solution.solve_seconds,
+        "max_constraint_violation": solution.max_constraint_violation,
+        "mesh_intervals": mesh_intervals,
+        "guess": best.guess,
+        "guesses": [{"guess": s.guess, "status": s.solution.status,
+                     "jump_height_m": s.jump_height, "lift_off_time_s": s.lift_off_time,
+                     "iterations": s.solution.iterations,
+                     "solve_seconds": s.solution.solve_seconds} for s in solves],
+        "converged_height_spread_m": float(np.ptp(heights)) if heights else None,
+        "muscle_onset_order": order,
+        "onset_threshold": ONSET_THRESHOLD,
+        "proximal_to_distal": _proximal_to_distal(order),
+        "forward_simulation": {
+            "lifted_off": check.lifted_off, "lift_off_time_s": check.lift_off_time,
+            "jump_height_m": check.jump_height,
+            "relative_height_difference": abs(check.jump_height - best.jump_height)
+            / abs(best.jump_height)},
+        "static_optimization": {key: value for key, value in static.items() if key != "tables"},
+        "wall_seconds": None,
+    }
+    with staged_directory(out) as staging:
+        solution.to_sto(staging)
+        baseline_table = pd.concat([baseline.states, baseline.excitations.add_suffix(
+            "_excitation")], axis=1).reset_index()
+        write_storage(baseline_table, staging / "baseline.sto", name="seed-baseline")
+        comparison = pd.concat({kind: table for kind, table in static["tables"].items()},
+                               axis=1)
+        comparison.columns = [f"{kind}_{name}" for kind, name in comparison.columns]
+        comparison.to_csv(staging / "static_vs_dynamic.csv")
+        names = _figures(staging, model, best, baseline, static) if figures else []
+        summary["wall_seconds"] = wallclock.perf_counter() - started
+        atomic_write_json(staging / "summary.json", summary)
+        if figures:
+            atomic_write_text(staging / "index.html", _index_html(summary, names))
+    return summary
