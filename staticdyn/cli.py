@@ -332,6 +332,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trial", default="subject01_walk1")
     p.add_argument("--out", type=Path, default=Path("reports/subject01_walk1"))
     p.set_defaults(run=command_trial_report)
+
+    p = commands.add_parser("scenario", help="a study of a seed paper (docs/scenarios/)")
+    from staticdyn.scenarios.jump.command import add_jump_parser
+
+    add_jump_parser(p.add_subparsers(dest="scenario", required=True))
     return parser
 
 
