@@ -1,0 +1,108 @@
+"""The max-height jump scenario (seed max_height_jump.txt): the model equals the seed's Tables
+1-2, the forward simulation and the optimal-control problem agree, and a reduced solve beats
+the seed's hand-set sequence."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from staticdyn.scenarios.jump.model import jump_model
+from staticdyn.scenarios.jump.problem import solve_jump
+from staticdyn.scenarios.jump.simulate import (
+    interpolated_excitation,
+    simulate,
+    simulate_seed_baseline,
+)
+from staticdyn.scenarios.jump.spec import JumpSpec
+
+TABLE_1 = {"foot": (2.2, 0.175), "shank": (7.5, 0.435), "thigh": (15.15, 0.400)}
+TABLE_2 = {"SOL": (20.0, 0.034, 4235, 0.360, 2.5), "OPF": (10.0, 0.036, 3590, 0.405, 2.6),
+           "TA": (5.0, 0.070, 1400, 0.265, 2.7), "GAS": (12.0, 0.062, 2370, 0.411, 3.9),
+           "VAS": (10.0, 0.090, 5400, 0.206, 3.0), "HAMS": (9.0, 0.106, 2350, 0.390, 2.6)}
+
+
+def test_model_masses_and_lengths_equal_seed_table_1():
+    model = jump_model(JumpSpec())
+    skeleton = model.skeleton
+    for name, (mass, length) in TABLE_1.items():
+        assert skeleton.body(name).mass == pytest.approx(mass)
+    assert skeleton.total_mass == pytest.approx(24.85)
+    # joint-to-joint lengths from the model's own kinematics, upright
+    from staticdyn.model.multibody import forward_kinematics_function
+    origin = np.asarray(forward_kinematics_function(skeleton)(np.zeros(3))[0]).reshape(-1, 3)
+    index = {b: k for k, b in enumerate(skeleton.body_names)}
+    points = [origin[index[b]] for b in ("foot", "shank", "thigh", "pelvis")]
+    lengths = [np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:], strict=True)]
+    assert lengths == pytest.approx([TABLE_1[b][1] for b in ("foot", "shank", "thigh")])
+
+
+def test_muscle_parameters_equal_seed_table_2():
+    model = jump_model(JumpSpec())
+    assert [p.name for p in model.parameters] == list(TABLE_2)
+    for params in model.parameters:
+        alpha, l0, f0, lts, strain = TABLE_2[params.name]
+        assert math.degrees(params.pennation_angle_at_optimal) == pytest.approx(alpha)
+        assert params.optimal_fiber_length == pytest.approx(l0)
+        assert params.max_isometric_force == pytest.approx(f0)
+        assert params.tendon_slack_length == pytest.approx(lts)
+        assert params.tendon_strain_at_one_norm_force == pytest.approx(strain / 100)
+
+
+def test_body_mass_adds_a_point_mass_at_the_hip():
+    model = jump_model(JumpSpec(body_mass=75.0))
+    assert model.skeleton.total_mass == pytest.approx(75.0)
+    assert model.skeleton.body("pelvis").mass == pytest.approx(75.0 - 24.85)
+
+
+def test_explicit_fiber_velocity_is_the_root_of_the_equilibrium_residual():
+    model = jump_model(JumpSpec())
+    x = model.initial_state()
+    x[6:12] = [0.3, 0.5, 0.05, 0.8, 0.9, 0.2]
+    x[3:6] = [0.5, -1.0, 2.0]
+    velocity = np.asarray(model.solved_velocity(x)).reshape(-1)
+    residual = np.asarray(model.residual(x, np.concatenate([np.zeros(6), velocity])))
+    assert np.max(np.abs(residual)) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def reduced():
+    model = jump_model(JumpSpec())
+    baseline = simulate_seed_baseline(model)
+    return model, baseline, solve_jump(model, "crouch", mesh_intervals=15, progress=False)
+
+
+def test_reduced_solve_converges_and_beats_the_seed_baseline(reduced):
+    model, baseline, result = reduced
+    assert result.solution.status == "Solve_Succeeded"
+    assert result.solution.max_constraint_violation <= 1e-4
+    assert result.jump_height > baseline.jump_height
+    assert result.jump_height > 0.0
+
+
+def test_forward_simulation_of_the_optimal_excitations_reproduces_the_height(reduced):
+    model, _, result = reduced
+    solution = result.solution
+    excitations = solution.controls.iloc[:, :6].to_numpy()
+    check = simulate(model, interpolated_excitation(solution.time, excitations),
+                     1.2 * result.lift_off_time, min_lift_off_time=0.5 * result.lift_off_time)
+    assert check.lifted_off
+    assert check.jump_height == pytest.approx(result.jump_height, rel=0.02)
+
+
+def test_cli_writes_the_summary(tmp_path):
+    from staticdyn.cli import main
+
+    out = tmp_path / "jump"
+    code = main(["scenario", "jump", "--out", str(out), "--mesh", "12", "--guesses", "crouch"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert code == 0
+    for key in ("scenario", "body_mass_kg", "jump_height_m", "baseline_jump_height_m",
+                "lift_off_time_s", "status", "iterations", "solve_seconds",
+                "max_constraint_violation", "muscle_onset_order"):
+        assert key in summary
+    assert summary["jump_height_m"] > summary["baseline_jump_height_m"]
+    assert (out / "solution.sto").exists() and (out / "index.html").exists()
