@@ -29,7 +29,7 @@ from staticdyn.ocp import (
 from staticdyn.scenarios.jump.model import COORDINATES, JumpModel
 from staticdyn.scenarios.jump.simulate import Simulation
 
-__all__ = ["GUESSES", "DEFAULT_GUESSES", "JumpSolve", "jump_problem", "jump_guess", "solve_jump",
+__all__ = ["GUESSES", "DEFAULT_GUESSES", "EXCITATIONS", "SEED_INTERVALS", "JumpSolve", "jump_problem", "jump_guess", "solve_jump",
            "DEFAULT_MESH_INTERVALS"]
 
 #: Named initial guesses (docs/scenarios/jump.md): the crouch held with weak or strong
@@ -39,6 +39,13 @@ GUESSES = ("crouch", "crouch-strong", "baseline", "linear")
 #: The guesses ``staticdyn scenario jump`` solves from.
 DEFAULT_GUESSES = ("crouch", "crouch-strong", "baseline")
 DEFAULT_MESH_INTERVALS = 40
+#: Excitation parametrisations: free per grid point, or the seed's 6 equal intervals (§3).
+EXCITATIONS = ("continuous", "piecewise-constant")
+#: Equal intervals of the piecewise-constant excitations (seed §3).
+SEED_INTERVALS = 6
+#: Steepness (per unit normalized time) of the interval indicators; see
+#: :func:`_piecewise_constraint`.
+_INDICATOR_STEEPNESS = 1.0e4
 
 
 def _node_function(model: JumpModel, name: str, expression_of) -> casadi.Function:
@@ -49,13 +56,53 @@ def _node_function(model: JumpModel, name: str, expression_of) -> casadi.Functio
     return casadi.Function(name, [x, u, p, t], [expression_of(x, u)])
 
 
-def jump_problem(model: JumpModel) -> OptimalControlProblem:
+def _piecewise_constraint(model: JumpModel, mesh_intervals: int) -> PathConstraint:
+    """Excitations = the parameter of their interval: e_m(t) − Σ_k χ_k(t/T) p_mk = 0.
+
+    Parameters p = [T (the duration, s), p_m1 … p_m6 per muscle]. χ_k are logistic indicators
+    of the k-th sixth of [0, T] whose edges sit half a Radau point spacing after k/6, so that
+    the node at k/6 (the last collocation point of the interval ending there) belongs to the
+    interval before it, and every node's indicator is 0 or 1 to rounding.
+    """
+    n, k = model.n_muscles, SEED_INTERVALS
+    x = casadi.SX.sym("x", len(model.state_names))
+    u = casadi.SX.sym("u", len(model.control_names))
+    p = casadi.SX.sym("p", 1 + n * k)
+    t = casadi.SX.sym("t")
+    tau = t / p[0]
+    shift = 0.5 * 0.155 / mesh_intervals  # half the first Radau point, (4 − √6)/10 ≈ 0.155
+
+    def step(edge):
+        return 0.5 * (1.0 + casadi.tanh(0.5 * _INDICATOR_STEEPNESS * (tau - edge)))  # logistic
+
+    edges = [j / k + shift for j in range(1, k)]
+    indicators = [1 - step(edges[0])] + [step(edges[j - 1]) - step(edges[j])
+                                         for j in range(1, k - 1)] + [step(edges[-1])]
+    residual = casadi.vertcat(*[u[m] - sum(indicators[j] * p[1 + m * k + j] for j in range(k))
+                                for m in range(n)])
+    return PathConstraint("piecewise-constant excitations",
+                          casadi.Function("jump_piecewise", [x, u, p, t], [residual]),
+                          0.0, 0.0, labels=list(model.spec.muscle_names))
+
+
+def jump_problem(model: JumpModel, excitations: str = "continuous",
+                 mesh_intervals: int = DEFAULT_MESH_INTERVALS) -> OptimalControlProblem:
     """The optimal-control problem of the jump (states, controls as in :mod:`.model`).
+
+    Parameters
+    ----------
+    model : the jump model.
+    excitations : ``continuous`` (free at every grid point) or ``piecewise-constant`` (the
+        seed's 6 equal intervals of the free duration; solve it with ``radau3`` on a mesh of a
+        multiple of 6 intervals).
+    mesh_intervals : the mesh the problem will be transcribed on (piecewise-constant only).
 
     Returns
     -------
     OptimalControlProblem with free final time in ``spec.final_time_bounds`` s.
     """
+    if excitations not in EXCITATIONS:
+        raise ValueError(f"excitations must be one of {EXCITATIONS}, got {excitations!r}")
     spec, n = model.spec, model.n_muscles
     x0 = model.initial_state()
     weight = spec.total_mass * spec.gravity
@@ -92,12 +139,28 @@ def jump_problem(model: JumpModel) -> OptimalControlProblem:
                                [model.outputs(end[1], end[3])[0]])
     goal_inputs = [end[0], end[1], end[4], end[5], end[6]]
     apex = casadi.Function("jump_apex_goal", goal_inputs, [-model.apex(end[1])])
+    endpoint = [EndpointConstraint("lift-off", lift_off, 0.0, 0.0, labels=["F_y(t_f)"],
+                                   scale=weight)]
+    parameters: list[Variable] = []
+    if excitations == "piecewise-constant":
+        if mesh_intervals % SEED_INTERVALS:
+            raise ValueError(f"piecewise-constant excitations need a mesh of a multiple of "
+                             f"{SEED_INTERVALS} intervals, got {mesh_intervals}")
+        parameters = [Variable("duration", *spec.final_time_bounds)] + [
+            Variable(f"{m}_excitation_{j + 1}", 0.0, 1.0)
+            for m in spec.muscle_names for j in range(SEED_INTERVALS)]
+        path.append(_piecewise_constraint(model, mesh_intervals))
+        symbols = [casadi.SX.sym(name, size) for name, size in
+                   (("x0", len(states)), ("xf", len(states)), ("u0", len(controls)),
+                    ("uf", len(controls)), ("p", len(parameters)), ("t0", 1), ("tf", 1))]
+        endpoint.append(EndpointConstraint("duration", casadi.Function(
+            "jump_duration", symbols, [symbols[6] - symbols[5] - symbols[4][0]]), 0.0, 0.0,
+            labels=["t_f - t_0 - T"]))
     return OptimalControlProblem(
-        name="max-height-jump", states=states, controls=controls, parameters=(),
+        name="max-height-jump", states=states, controls=controls, parameters=parameters,
         dynamics=dynamics, path_constraints=path,
         goals=[EndpointGoal("apex height", apex, weight=10.0)],
-        endpoint_constraints=[EndpointConstraint("lift-off", lift_off, 0.0, 0.0,
-                                                 labels=["F_y(t_f)"], scale=weight)],
+        endpoint_constraints=endpoint,
         final_time=spec.final_time_bounds,
         derivative_controls=[f"{m}_fiber_velocity" for m in spec.muscle_names])
 
@@ -146,6 +209,23 @@ def jump_guess(model: JumpModel, kind: str, baseline: Simulation | None = None) 
     raise ValueError(f"unknown guess {kind!r}; expected one of {', '.join(GUESSES)}")
 
 
+def _with_interval_parameters(model: JumpModel, guess: Guess) -> Guess:
+    """``guess`` with the piecewise-constant parameters: its duration and, per muscle and
+    interval, the mean of its excitations there."""
+    n, k = model.n_muscles, SEED_INTERVALS
+    fraction = (guess.time - guess.time[0]) / (guess.time[-1] - guess.time[0])
+    block = np.minimum((fraction * k).astype(int), k - 1)
+    values = [guess.time[-1] - guess.time[0]]
+    for m in range(n):
+        for j in range(k):
+            inside = guess.controls[block == j, m]
+            values.append(float(inside.mean()) if inside.size else float(guess.controls[:, m].mean()))
+    names = ["duration"] + [f"{name}_excitation_{j + 1}" for name in model.spec.muscle_names
+                            for j in range(k)]
+    return Guess(guess.time, guess.states, guess.controls, np.array(values),
+                 guess.state_names, guess.control_names, tuple(names))
+
+
 @dataclass(frozen=True)
 class JumpSolve:
     """A solved jump: the solution, its guess and the derived numbers.
@@ -169,7 +249,7 @@ class JumpSolve:
 def solve_jump(model: JumpModel, guess: str = "crouch", *, baseline: Simulation | None = None,
                mesh_intervals: int = DEFAULT_MESH_INTERVALS, method: str = "hermite-simpson",
                max_iterations: int = 3000, progress: bool = True,
-               tolerance: float = 1e-6) -> JumpSolve:
+               tolerance: float = 1e-6, excitations: str = "continuous") -> JumpSolve:
     """Solve the jump from one named guess.
 
     Parameters
@@ -179,16 +259,22 @@ def solve_jump(model: JumpModel, guess: str = "crouch", *, baseline: Simulation 
     baseline : the seed baseline simulation (for the ``baseline`` guess).
     mesh_intervals, method : the transcription.
     max_iterations, tolerance : IPOPT's (the constraint tolerance is 1e-6 as well).
+    excitations : ``continuous`` or ``piecewise-constant`` (then ``method`` radau3 and the
+        guess's parameters from its excitations: the interval means).
 
     Returns
     -------
     JumpSolve
     """
     start = wallclock.perf_counter()
-    problem = jump_problem(model)
+    problem = jump_problem(model, excitations, mesh_intervals)
+    initial = jump_guess(model, guess, baseline)
+    if excitations == "piecewise-constant":
+        method = "radau3"
+        initial = _with_interval_parameters(model, initial)
     solution = solve(problem, mesh_intervals, method, tolerance=tolerance,
                      constraint_tolerance=tolerance, max_iterations=max_iterations,
-                     progress=progress, guess=jump_guess(model, guess, baseline))
+                     progress=progress, guess=initial)
     final = solution.states.iloc[-1].to_numpy()
     apex = float(model.apex(final))
     return JumpSolve(solution, guess, apex, apex - model.standing_com_height,
