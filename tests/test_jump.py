@@ -28,7 +28,7 @@ TABLE_2 = {"SOL": (20.0, 0.034, 4235, 0.360, 2.5), "OPF": (10.0, 0.036, 3590, 0.
 def test_model_masses_and_lengths_equal_seed_table_1():
     model = jump_model(JumpSpec())
     skeleton = model.skeleton
-    for name, (mass, length) in TABLE_1.items():
+    for name, (mass, _length) in TABLE_1.items():
         assert skeleton.body(name).mass == pytest.approx(mass)
     assert skeleton.total_mass == pytest.approx(24.85)
     # joint-to-joint lengths from the model's own kinematics, upright

@@ -11,7 +11,12 @@ __all__ = ["add_jump_parser", "command_jump"]
 
 def add_jump_parser(scenarios) -> None:
     """Add the ``jump`` subcommand to the ``scenario`` command's subparsers."""
-    from staticdyn.scenarios.jump.problem import DEFAULT_GUESSES, DEFAULT_MESH_INTERVALS, GUESSES
+    from staticdyn.scenarios.jump.problem import (
+        DEFAULT_GUESSES,
+        DEFAULT_MESH_INTERVALS,
+        EXCITATIONS,
+        GUESSES,
+    )
 
     p = scenarios.add_parser("jump", help="maximum-height jump of the seed's one-leg model "
                                           "(docs/scenarios/jump.md)")
@@ -20,8 +25,11 @@ def add_jump_parser(scenarios) -> None:
                         "the hip (default: the seed's leg alone)")
     p.add_argument("--guesses", default=",".join(DEFAULT_GUESSES),
                    help=f"comma-separated initial guesses, of {', '.join(GUESSES)}")
-    p.add_argument("--mesh", type=int, default=DEFAULT_MESH_INTERVALS,
-                   help="mesh intervals (Hermite-Simpson)")
+    p.add_argument("--excitations", choices=EXCITATIONS, default="continuous",
+                   help="free excitations, or the seed's 6 equal intervals (piecewise-constant)")
+    p.add_argument("--mesh", type=int, default=None,
+                   help=f"mesh intervals (default {DEFAULT_MESH_INTERVALS}, Hermite-Simpson; "
+                        "36, Radau-3, for piecewise-constant excitations)")
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(run=command_jump)
 
@@ -42,7 +50,7 @@ def command_jump(args: argparse.Namespace) -> int:
     if unknown or not guesses:
         raise DataError(f"--guesses {args.guesses!r}: expected names of {', '.join(GUESSES)}")
     summary = run_jump(JumpSpec(body_mass=args.body_mass), args.out, guesses=guesses,
-                       mesh_intervals=args.mesh)
+                       mesh_intervals=args.mesh, excitations=args.excitations)
     print(f"jump height {summary['jump_height_m']:.4f} m (seed hand-set baseline "
           f"{summary['baseline_jump_height_m']:.4f} m), lift-off {summary['lift_off_time_s']:.3f}"
           f" s, {summary['status']}; written to {args.out}")

@@ -29,8 +29,8 @@ from staticdyn.ocp import (
 from staticdyn.scenarios.jump.model import COORDINATES, JumpModel
 from staticdyn.scenarios.jump.simulate import Simulation
 
-__all__ = ["GUESSES", "DEFAULT_GUESSES", "EXCITATIONS", "SEED_INTERVALS", "JumpSolve", "jump_problem", "jump_guess", "solve_jump",
-           "DEFAULT_MESH_INTERVALS"]
+__all__ = ["GUESSES", "DEFAULT_GUESSES", "EXCITATIONS", "SEED_INTERVALS", "JumpSolve",
+           "jump_problem", "jump_guess", "solve_jump", "DEFAULT_MESH_INTERVALS"]
 
 #: Named initial guesses (docs/scenarios/jump.md): the crouch held with weak or strong
 #: excitations, the seed's hand-set baseline simulation, a straight line from the crouch to
@@ -111,7 +111,7 @@ def jump_problem(model: JumpModel, excitations: str = "continuous",
     for i, name in enumerate(COORDINATES):
         low, high = bounds[name]
         states.append(Variable(name, low, high, x0[i], x0[i], scale=1.0))
-    for i, name in enumerate(COORDINATES):
+    for name in COORDINATES:
         lowest = 0.0 if spec.squat_jump and name == "knee_angle" else -40.0
         states.append(Variable(f"{name}_speed", lowest, 40.0, 0.0, 0.0, scale=10.0))
     for i, muscle in enumerate(spec.muscle_names):
@@ -219,7 +219,7 @@ def _with_interval_parameters(model: JumpModel, guess: Guess) -> Guess:
     for m in range(n):
         for j in range(k):
             inside = guess.controls[block == j, m]
-            values.append(float(inside.mean()) if inside.size else float(guess.controls[:, m].mean()))
+            values.append(float((inside if inside.size else guess.controls[:, m]).mean()))
     names = ["duration"] + [f"{name}_excitation_{j + 1}" for name in model.spec.muscle_names
                             for j in range(k)]
     return Guess(guess.time, guess.states, guess.controls, np.array(values),

@@ -17,11 +17,15 @@ from staticdyn.scenarios.jump.model import COORDINATES, JumpModel, jump_model
 from staticdyn.scenarios.jump.problem import (
     DEFAULT_GUESSES,
     DEFAULT_MESH_INTERVALS,
+    SEED_INTERVALS,
     JumpSolve,
     solve_jump,
 )
-from staticdyn.scenarios.jump.simulate import interpolated_excitation, simulate, \
-    simulate_seed_baseline
+from staticdyn.scenarios.jump.simulate import (
+    interpolated_excitation,
+    simulate,
+    simulate_seed_baseline,
+)
 from staticdyn.scenarios.jump.spec import MUSCLE_ORDER_PROXIMAL_TO_DISTAL, JumpSpec
 from staticdyn.scenarios.jump.static_comparison import compare_with_static
 
@@ -90,11 +94,11 @@ def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, stati
     save(figure, "excitations_activations.png")
 
     figure, ax = plt.subplots(figsize=(7, 4))
-    for name in COORDINATES:
-        ax.plot(time, np.degrees(solution.states[name]), label=f"{name} (optimum)")
-    for name in COORDINATES:
-        ax.plot(baseline.time, np.degrees(baseline.states[name]), linestyle="--",
-                label=f"{name} (seed baseline)")
+    for colour, name in zip(("tab:blue", "tab:orange", "tab:green"), COORDINATES, strict=True):
+        ax.plot(time, np.degrees(solution.states[name]), color=colour,
+                label=f"{name} (optimum)")
+        ax.plot(baseline.time, np.degrees(baseline.states[name]), color=colour,
+                linestyle="--", label=f"{name} (seed baseline)")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("angle (deg)")
     ax.set_title("Joint angles: foot (heel rise +), ankle (dorsiflexion +), knee (extension +)")
@@ -151,9 +155,27 @@ def _index_html(summary: dict, figures: Sequence[str]) -> str:
             + "</section></body></html>\n")
 
 
+def _optimal_excitation(model: JumpModel, best: JumpSolve, excitations: str):
+    """(t → (6,) excitations, breakpoints) of the optimum for the forward check: the grid's
+    values interpolated linearly, or the 6 interval parameters exactly (piecewise-constant)."""
+    solution = best.solution
+    if excitations == "continuous":
+        table = solution.controls[[f"{m}_excitation" for m in model.spec.muscle_names]]
+        return interpolated_excitation(solution.time, table.to_numpy()), ()
+    k = SEED_INTERVALS
+    width = solution.parameters["duration"] / k
+    values = np.array([[solution.parameters[f"{m}_excitation_{j + 1}"] for m in
+                        model.spec.muscle_names] for j in range(k)])
+
+    def excitation(t: float) -> np.ndarray:
+        return values[min(int(t // width), k - 1)]
+
+    return excitation, tuple(width * j for j in range(1, k))
+
+
 def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAULT_GUESSES,
-             mesh_intervals: int = DEFAULT_MESH_INTERVALS, progress: bool = True,
-             figures: bool = True) -> dict:
+             mesh_intervals: int | None = None, progress: bool = True,
+             figures: bool = True, excitations: str = "continuous") -> dict:
     """Solve and write the jump scenario into ``out`` (replaced as a whole on success).
 
     Parameters
@@ -162,8 +184,10 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
     out : the output directory.
     guesses : named initial guesses (:data:`~.problem.GUESSES`), each solved; the best
         converged one is the reported optimum.
-    mesh_intervals : of the Hermite–Simpson transcription.
+    mesh_intervals : of the transcription (default 40, Hermite–Simpson; 36, Radau-3, for
+        piecewise-constant excitations).
     figures : write the PNG figures and index.html.
+    excitations : ``continuous`` or ``piecewise-constant`` (the seed's 6 equal intervals).
 
     Returns
     -------
@@ -173,22 +197,26 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
     from staticdyn.io.storage import write_storage
 
     started = wallclock.perf_counter()
+    if mesh_intervals is None:
+        mesh_intervals = DEFAULT_MESH_INTERVALS if excitations == "continuous" else 36
     model = jump_model(spec)
     baseline = simulate_seed_baseline(model)
     solves = [solve_jump(model, kind, baseline=baseline, mesh_intervals=mesh_intervals,
-                         progress=progress) for kind in guesses]
+                         progress=progress, excitations=excitations) for kind in guesses]
     converged = [s for s in solves if s.solution.success] or solves
     best = max(converged, key=lambda s: s.jump_height)
     solution = best.solution
-    excitations = solution.controls[[f"{m}_excitation" for m in spec.muscle_names]]
-    check = simulate(model, interpolated_excitation(solution.time, excitations.to_numpy()),
-                     1.2 * best.lift_off_time, min_lift_off_time=0.5 * best.lift_off_time)
+    excitation, breakpoints = _optimal_excitation(model, best, excitations)
+    check = simulate(model, excitation, 1.2 * best.lift_off_time, breakpoints=breakpoints,
+                     min_lift_off_time=0.5 * best.lift_off_time)
     static = compare_with_static(model, solution)
     activations = solution.states[[f"{m}_activation" for m in spec.muscle_names]]
     order = onset_order(solution.time, activations)
     heights = [s.jump_height for s in solves if s.solution.success]
     summary = {
         "scenario": "jump",
+        "excitations": excitations,
+        "method": solution.method,
         "body_mass_kg": spec.total_mass,
         "point_mass_at_hip_kg": spec.point_mass,
         "jump_height_m": best.jump_height,
