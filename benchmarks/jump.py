@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import time
 from dataclasses import replace
@@ -33,7 +34,6 @@ def main() -> None:
     args = parser.parse_args()
     seed = JumpSpec()
     body = seed.with_body_mass(75.0)
-    import math
     cases = [
         ("seed leg (24.85 kg)", seed),
         ("75 kg", body),
@@ -43,6 +43,14 @@ def main() -> None:
         ("75 kg, crouch knee 60 deg", replace(body, crouch_knee_flexion=math.radians(60.0))),
         ("75 kg, F0M x2, crouch knee 60 deg",
          replace(_scaled(body, force=2.0), crouch_knee_flexion=math.radians(60.0))),
+        ("75 kg, F0M x2, optimal lengths at knee -30 deg",
+         replace(_scaled(body, force=2.0), reference_knee_angle=math.radians(-30.0))),
+        ("75 kg, F0M x2, v_max 15 L0M/s",
+         replace(_scaled(body, force=2.0), max_contraction_velocity=15.0)),
+        ("75 kg, F0M x3", _scaled(body, force=3.0)),
+        ("seed leg, optimal lengths at knee -30 deg",
+         replace(seed, reference_knee_angle=math.radians(-30.0))),
+        ("seed leg, moment arms x1.25", _scaled(seed, arms=1.25)),
     ]
     rows = []
     for label, spec in cases:

@@ -93,6 +93,31 @@ def test_forward_simulation_of_the_optimal_excitations_reproduces_the_height(red
     assert check.jump_height == pytest.approx(result.jump_height, rel=0.02)
 
 
+def test_piecewise_constant_excitations_cannot_beat_free_ones():
+    model = jump_model(JumpSpec())
+    free = solve_jump(model, "crouch", mesh_intervals=12, method="radau3", progress=False)
+    seed_like = solve_jump(model, "crouch", mesh_intervals=12, progress=False,
+                           excitations="piecewise-constant")
+    assert free.solution.success and seed_like.solution.success
+    assert seed_like.jump_height <= free.jump_height + 1e-6
+    values = seed_like.solution.controls.iloc[:, :6].to_numpy()
+    parameters = seed_like.solution.parameters
+    first = np.array([parameters[f"{m}_excitation_1"] for m in model.spec.muscle_names])
+    assert values[1] == pytest.approx(first, abs=1e-6)  # the first collocation point
+
+
+def test_extensor_order_verdicts():
+    from staticdyn.scenarios.jump.report import extensor_order
+
+    def order(**onsets):
+        return [{"muscle": m, "onset_s": t} for m, t in onsets.items()]
+
+    assert extensor_order(order(VAS=0.01, GAS=0.03, SOL=0.04, OPF=0.04)) == "proximal-to-distal"
+    assert extensor_order(order(VAS=0.05, GAS=0.01, SOL=0.01, OPF=0.02)) == "distal-to-proximal"
+    assert extensor_order(order(VAS=0.006, GAS=0.006, SOL=0.006, OPF=0.006)) == "simultaneous"
+    assert extensor_order(order(VAS=0.02, GAS=0.01, SOL=0.04, OPF=0.04)) == "mixed"
+
+
 def test_cli_writes_the_summary(tmp_path):
     from staticdyn.cli import main
 
@@ -106,3 +131,6 @@ def test_cli_writes_the_summary(tmp_path):
         assert key in summary
     assert summary["jump_height_m"] > summary["baseline_jump_height_m"]
     assert (out / "solution.sto").exists() and (out / "index.html").exists()
+    assert (out / "skeleton.osim").exists()
+    assert summary["extensor_onset_order"] in ("proximal-to-distal", "distal-to-proximal",
+                                               "simultaneous", "mixed", "not recruited")

@@ -26,10 +26,10 @@ from staticdyn.scenarios.jump.simulate import (
     simulate,
     simulate_seed_baseline,
 )
-from staticdyn.scenarios.jump.spec import MUSCLE_ORDER_PROXIMAL_TO_DISTAL, JumpSpec
+from staticdyn.scenarios.jump.spec import JumpSpec
 from staticdyn.scenarios.jump.static_comparison import compare_with_static
 
-__all__ = ["ONSET_THRESHOLD", "onset_order", "run_jump"]
+__all__ = ["ONSET_THRESHOLD", "extensor_order", "onset_order", "run_jump"]
 
 #: An activation's onset: the first time it exceeds this (a_min = 0.01 at rest).
 ONSET_THRESHOLD = 0.2
@@ -47,16 +47,30 @@ def onset_order(time: np.ndarray, activations: pd.DataFrame,
     return sorted(onsets, key=lambda item: (item["onset_s"] is None, item["onset_s"] or 0.0))
 
 
-def _proximal_to_distal(order: list[dict]) -> bool:
-    """Whether the recruited muscles' onsets follow :data:`MUSCLE_ORDER_PROXIMAL_TO_DISTAL`
-    (knee muscles, GAS, ankle muscles), ties allowed."""
-    rank = {name: k for k, name in enumerate(MUSCLE_ORDER_PROXIMAL_TO_DISTAL)}
-    recruited = [item for item in order if item["onset_s"] is not None]
-    level = [0 if rank[item["muscle"]] <= 1 else 1 if item["muscle"] == "GAS" else 2
-             for item in recruited]
-    times = [item["onset_s"] for item in recruited]
-    pairs = [(level[i], times[i]) for i in range(len(level))]
-    return all(not (la < lb and ta > tb) for la, ta in pairs for lb, tb in pairs)
+#: The extensors whose onsets Pandy & Zajac's proximal-to-distal finding orders: the knee's,
+#: then the ankle's (HAMS and TA are the knee's and the ankle's flexors here, Table 3).
+KNEE_EXTENSORS = ("VAS",)
+ANKLE_EXTENSORS = ("GAS", "SOL", "OPF")
+#: s, onsets closer than this count as simultaneous.
+SIMULTANEOUS = 0.002
+
+
+def extensor_order(order: list[dict]) -> str:
+    """``proximal-to-distal`` when every recruited knee extensor's onset precedes every
+    recruited ankle extensor's by more than :data:`SIMULTANEOUS`, ``distal-to-proximal`` for
+    the reverse, ``simultaneous`` when all lie within it, else ``mixed`` (or ``not recruited``)."""
+    onset = {item["muscle"]: item["onset_s"] for item in order}
+    knee = [onset[m] for m in KNEE_EXTENSORS if onset.get(m) is not None]
+    ankle = [onset[m] for m in ANKLE_EXTENSORS if onset.get(m) is not None]
+    if not knee or not ankle:
+        return "not recruited"
+    if max(knee) < min(ankle) - SIMULTANEOUS:
+        return "proximal-to-distal"
+    if max(ankle) < min(knee) - SIMULTANEOUS:
+        return "distal-to-proximal"
+    if max(knee + ankle) - min(knee + ankle) <= SIMULTANEOUS:
+        return "simultaneous"
+    return "mixed"
 
 
 def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, static: dict) -> list:
@@ -239,7 +253,7 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
         "converged_height_spread_m": float(np.ptp(heights)) if heights else None,
         "muscle_onset_order": order,
         "onset_threshold": ONSET_THRESHOLD,
-        "proximal_to_distal": _proximal_to_distal(order),
+        "extensor_onset_order": extensor_order(order),
         "forward_simulation": {
             "lifted_off": check.lifted_off, "lift_off_time_s": check.lift_off_time,
             "jump_height_m": check.jump_height,
@@ -250,6 +264,9 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
     }
     with staged_directory(out) as staging:
         solution.to_sto(staging)
+        from staticdyn.model.osim import write_osim
+
+        write_osim(model.skeleton, staging / "skeleton.osim")
         baseline_table = pd.concat([baseline.states, baseline.excitations.add_suffix(
             "_excitation")], axis=1).reset_index()
         write_storage(baseline_table, staging / "baseline.sto", name="seed-baseline")

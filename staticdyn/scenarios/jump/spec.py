@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass, replace
 
 __all__ = ["SegmentSpec", "MuscleSpec", "JumpSpec", "SEED_SEGMENTS", "SEED_MUSCLES",
-           "SEED_LEG_MASS", "SEED_SEQUENCE", "MUSCLE_ORDER_PROXIMAL_TO_DISTAL"]
+           "SEED_LEG_MASS", "SEED_SEQUENCE"]
 
 
 @dataclass(frozen=True)
@@ -84,9 +84,6 @@ SEED_MUSCLES = (
     _muscle("VAS", 10.0, 0.090, 5400.0, 0.206, 3.0, "T3", knee=0.045),  # seed Table 2
     _muscle("HAMS", 9.0, 0.106, 2350.0, 0.390, 2.6, "T2", knee=-0.03),  # seed Table 2
 )
-
-#: Proximal to distal (knee muscles, then the biarticular GAS, then the ankle's own).
-MUSCLE_ORDER_PROXIMAL_TO_DISTAL = ("HAMS", "VAS", "GAS", "SOL", "OPF", "TA")
 
 #: Seed §4.3's hand-set sequence: (muscle, the equal intervals (1-based, of 6) it is on) pairs:
 #: HAMS at the 2nd, VAS for the last four, SOL and OPF for the last half, GAS "finally" (6th).
