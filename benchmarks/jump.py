@@ -51,6 +51,9 @@ def main() -> None:
         ("seed leg, optimal lengths at knee -30 deg",
          replace(seed, reference_knee_angle=math.radians(-30.0))),
         ("seed leg, moment arms x1.25", _scaled(seed, arms=1.25)),
+        ("seed leg, moment arms x0.75", _scaled(seed, arms=0.75)),
+        ("seed leg, v_max 15 L0M/s", replace(seed, max_contraction_velocity=15.0)),
+        ("seed leg, crouch knee 60 deg", replace(seed, crouch_knee_flexion=math.radians(60.0))),
     ]
     rows = []
     for label, spec in cases:
@@ -61,7 +64,7 @@ def main() -> None:
                      "jump_height_m": result.jump_height, "lift_off_time_s": result.lift_off_time,
                      "iterations": result.solution.iterations,
                      "solve_seconds": result.solution.solve_seconds, "wall_seconds": wall})
-        print(f"{label:40s} {result.solution.status:16s} height {result.jump_height:8.4f} m, "
+        print(f"{label:48s} {result.solution.status:16s} height {result.jump_height:8.4f} m, "
               f"lift-off {result.lift_off_time:.3f} s, {result.solution.iterations} it, "
               f"IPOPT {result.solution.solve_seconds:.1f} s, wall {wall:.1f} s", flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
