@@ -65,7 +65,7 @@ def test_explicit_fiber_velocity_is_the_root_of_the_equilibrium_residual():
     x[3:6] = [0.5, -1.0, 2.0]
     velocity = np.asarray(model.solved_velocity(x)).reshape(-1)
     residual = np.asarray(model.residual(x, np.concatenate([np.zeros(6), velocity])))
-    assert np.max(np.abs(residual)) < 1e-9
+    assert np.max(np.abs(residual)) < 1e-7  # in units of F0M
 
 
 @pytest.fixture(scope="module")

@@ -49,7 +49,7 @@ def command_jump(args: argparse.Namespace) -> int:
     unknown = [g for g in guesses if g not in GUESSES]
     if unknown or not guesses:
         raise DataError(f"--guesses {args.guesses!r}: expected names of {', '.join(GUESSES)}")
-    summary = run_jump(JumpSpec(body_mass=args.body_mass), args.out, guesses=guesses,
+    summary = run_jump(JumpSpec().with_body_mass(args.body_mass), args.out, guesses=guesses,
                        mesh_intervals=args.mesh, excitations=args.excitations)
     print(f"jump height {summary['jump_height_m']:.4f} m (seed hand-set baseline "
           f"{summary['baseline_jump_height_m']:.4f} m), lift-off {summary['lift_off_time_s']:.3f}"

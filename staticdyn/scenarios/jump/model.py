@@ -33,15 +33,38 @@ from staticdyn.model.muscles.degroote2016 import DeGrooteFregly2016Model
 from staticdyn.model.muscles.parameters import DeGrooteFregly2016MuscleParameters
 from staticdyn.scenarios.jump.spec import JumpSpec
 
-__all__ = ["COORDINATES", "JumpModel", "jump_model", "skeleton_model"]
+__all__ = ["COORDINATES", "JumpModel", "crouch_ankle_dorsiflexion", "jump_model",
+           "skeleton_model"]
 
 COORDINATES = ("foot_angle", "ankle_angle", "knee_angle")
 _MUSCLE = DeGrooteFregly2016Model()
 _FLIP = (0.0, math.pi, 0.0)  # the toe joint's parent frame: its z is ground's −z (faces +x)
 
 
-def skeleton_model(spec: JumpSpec) -> Model:
+def crouch_ankle_dorsiflexion(spec: JumpSpec) -> float:
+    """rad: the spec's, or (None) the one putting the COM ``crouch_com_margin`` m in front of
+    the heel with the foot flat and the knee at the crouch's flexion."""
+    if spec.crouch_ankle_dorsiflexion is not None:
+        return float(spec.crouch_ankle_dorsiflexion)
+    from scipy.optimize import brentq
+
+    from staticdyn.model.multibody import forward_kinematics_function
+
+    model = skeleton_model(spec, ankle=0.0)
+    kinematics = forward_kinematics_function(model)
+    heel = -spec.segments[0].length
+
+    def margin(ankle: float) -> float:
+        com_x = float(kinematics(np.array([0.0, ankle, -spec.crouch_knee_flexion]))[3][0])
+        return com_x - heel - spec.crouch_com_margin
+
+    return float(brentq(margin, 0.0, math.radians(80.0)))
+
+
+def skeleton_model(spec: JumpSpec, ankle: float | None = None) -> Model:
     """The bodies and joints of seed Table 1 (COM at mid-length, I = m l²/12), as a Model.
+
+    ``ankle`` : rad, the ankle coordinate's default value (default: the crouch's).
 
     Returns
     -------
@@ -66,7 +89,7 @@ def skeleton_model(spec: JumpSpec) -> Model:
     joints = (
         pin("toe", "ground", (0.0, 0.0, 0.0), "foot", "foot_angle", 0.0, _FLIP),
         pin("ankle", "foot", (foot.length, 0.0, 0.0), "shank", "ankle_angle",
-            spec.crouch_ankle_dorsiflexion),
+            crouch_ankle_dorsiflexion(spec) if ankle is None else ankle),
         pin("knee", "shank", (0.0, shank.length, 0.0), "thigh", "knee_angle",
             -spec.crouch_knee_flexion),
         Joint("hip", "WeldJoint", OffsetFrame("thigh_hip", "thigh", (0.0, thigh.length, 0.0)),
@@ -118,6 +141,7 @@ class JumpModel:
                                      [m.knee_moment_arm for m in spec.muscles]])
         self.reference_pose = np.array([0.0, spec.reference_ankle_angle,
                                         spec.reference_knee_angle])
+        self._initial: np.ndarray | None = None
         self.reference_lengths = np.array([
             m.tendon_slack_length + m.optimal_fiber_length * math.cos(m.pennation_angle_at_optimal)
             for m in spec.muscles])
@@ -217,6 +241,8 @@ class JumpModel:
                   force, muscle_torque, qdd, length, apex]
         self.outputs = casadi.Function("jump_outputs", [x, u], values, ["x", "u"], names)
         self.apex = casadi.Function("jump_apex", [x], [apex], ["x"], ["apex"])
+        self.com_vertical_velocity = casadi.Function("jump_com_velocity", [x], [com_vy], ["x"],
+                                                     ["com_vy"])
         self.com_height = casadi.Function("jump_com_height", [q], [com_y], ["q"], ["com_y"])
         self.state_names = ([*COORDINATES] + [f"{c}_speed" for c in COORDINATES]
                             + [f"{m}_activation" for m in spec.muscle_names]
@@ -228,7 +254,7 @@ class JumpModel:
     @property
     def crouch(self) -> np.ndarray:
         """(3,) rad, the initial posture (foot flat)."""
-        return np.array([0.0, self.spec.crouch_ankle_dorsiflexion,
+        return np.array([0.0, crouch_ankle_dorsiflexion(self.spec),
                          -self.spec.crouch_knee_flexion])
 
     @property
@@ -253,10 +279,67 @@ class JumpModel:
         return fiber
 
     def initial_state(self) -> np.ndarray:
-        """(18,) the static crouch: q = crouch, q̇ = 0, a = a_min, fibers in equilibrium."""
-        activation = np.full(self.n_muscles, self.spec.minimum_activation)
-        fibers = self.equilibrium_fiber_lengths(self.crouch, activation)
-        return np.concatenate([self.crouch, np.zeros(3), activation, fibers])
+        """(18,) the static crouch: ankle and knee at :attr:`crouch`, q̇ = 0 and q̈ = 0, the
+        heel spring carrying its share (foot angle solved), the activations of least Σ a²
+        that hold the posture (static optimization of the crouch, A&P 2001 Eq. 14's
+        criterion, on this model's own compliant-tendon muscles), fibers in isometric
+        equilibrium (ṽM = 0). Cached."""
+        if self._initial is None:
+            self._initial = self._static_crouch()
+        return self._initial.copy()
+
+    def _static_crouch(self) -> np.ndarray:
+        from scipy.optimize import brentq
+
+        from staticdyn.errors import DataError
+
+        n, spec = self.n_muscles, self.spec
+        # 1. the foot: no muscle crosses the toe, so with q̈ = q̇ = 0 the heel spring alone
+        #    balances the toe coordinate's generalized force (a 1-D root in the foot angle)
+        rest = np.concatenate([np.zeros(3), np.full(n, spec.minimum_activation), np.ones(n)])
+
+        def toe_acceleration(foot: float) -> float:
+            x = np.concatenate([[foot], self.crouch[1:], rest])
+            return float(self._static_torque(x)[0])
+
+        foot = brentq(toe_acceleration, -0.2, 0.0, xtol=1e-14)
+        # 2. ankle and knee: least Σ a² whose tendon forces, in isometric equilibrium, balance
+        #    the static moments (A&P 2001 Eqs. 13-14 on this model's compliant muscles)
+        a, fiber = casadi.SX.sym("a", n), casadi.SX.sym("fiber", n)
+        x = casadi.vertcat(foot, self.crouch[1:], casadi.SX.zeros(3), a, fiber)
+        u = casadi.vertcat(a, casadi.SX.zeros(n))
+        balance = self._static_torque(x)[1:]
+        w = casadi.vertcat(a, fiber)
+        solver = casadi.nlpsol("jump_static_crouch", "ipopt",
+                               {"x": w, "f": casadi.sumsqr(a),
+                                "g": casadi.vertcat(balance / 100.0, self.residual(x, u))},
+                               {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                                "ipopt.tol": 1e-12, "error_on_fail": False})
+        start_activation = np.full(n, 0.2)
+        q0 = np.concatenate([[foot], self.crouch[1:]])
+        start = np.concatenate([start_activation,
+                                self.equilibrium_fiber_lengths(q0, start_activation)])
+        lower = np.concatenate([np.full(n, spec.minimum_activation), np.full(n, 0.3)])
+        upper = np.concatenate([np.ones(n), np.full(n, 1.8)])
+        result = solver(x0=start, lbx=lower, ubx=upper, lbg=0.0, ubg=0.0)
+        if not solver.stats()["success"]:
+            raise DataError("jump: no activations hold the crouch statically "
+                            f"({solver.stats()['return_status']}); change the crouch posture")
+        values = np.asarray(result["x"]).reshape(-1)
+        values[:n] = np.clip(values[:n], spec.minimum_activation, 1.0)  # IPOPT's bound slack
+        return np.concatenate([q0, np.zeros(3), values])
+
+    def _static_torque(self, x):
+        """(3,) generalized force left unbalanced at rest: M q̈ of the explicit dynamics with
+        q̇ = 0 (zero exactly when the state is static)."""
+        q = x[0:3]
+        mass = mass_matrix_function(self.skeleton)(q)
+        u = casadi.vertcat(x[6:6 + self.n_muscles], casadi.SX.zeros(self.n_muscles)) \
+            if isinstance(x, casadi.SX) else np.concatenate([x[6:6 + self.n_muscles],
+                                                              np.zeros(self.n_muscles)])
+        qdd = self.dynamics(x, u)[3:6]
+        return casadi.mtimes(mass, qdd) if isinstance(x, casadi.SX) else \
+            np.asarray(mass @ np.asarray(qdd)).reshape(-1)
 
 
 @functools.lru_cache(maxsize=8)

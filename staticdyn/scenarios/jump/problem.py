@@ -111,7 +111,7 @@ def jump_problem(model: JumpModel, excitations: str = "continuous",
     for i, name in enumerate(COORDINATES):
         low, high = bounds[name]
         states.append(Variable(name, low, high, x0[i], x0[i], scale=1.0))
-    for name in COORDINATES:
+    for name in COORDINATES:  # a squat jump's knee only extends
         lowest = 0.0 if spec.squat_jump and name == "knee_angle" else -40.0
         states.append(Variable(f"{name}_speed", lowest, 40.0, 0.0, 0.0, scale=10.0))
     for i, muscle in enumerate(spec.muscle_names):
@@ -131,6 +131,11 @@ def jump_problem(model: JumpModel, excitations: str = "continuous",
                            labels=list(spec.muscle_names)),
             PathConstraint("vertical ground force", force, 0.0, np.inf, labels=["F_y"],
                            scale=weight)]
+    if spec.squat_jump:  # no countermovement: the centre of mass never moves down
+        rising = _node_function(model, "jump_com_rising",
+                                lambda x, u: model.com_vertical_velocity(x))
+        path.append(PathConstraint("no countermovement", rising, 0.0, np.inf,
+                                   labels=["COM vertical velocity"]))
 
     end = [casadi.SX.sym(name, size) for name, size in
            (("x0", len(states)), ("xf", len(states)), ("u0", len(controls)),
@@ -248,7 +253,7 @@ class JumpSolve:
 
 def solve_jump(model: JumpModel, guess: str = "crouch", *, baseline: Simulation | None = None,
                mesh_intervals: int = DEFAULT_MESH_INTERVALS, method: str = "hermite-simpson",
-               max_iterations: int = 3000, progress: bool = True,
+               max_iterations: int = 1000, progress: bool = True,
                tolerance: float = 1e-6, excitations: str = "continuous") -> JumpSolve:
     """Solve the jump from one named guess.
 

@@ -101,8 +101,13 @@ class JumpSpec:
     body_mass : kg, total; above the leg's 24.85 kg the rest is a point mass at the hip
         (``--body-mass``); None: the seed's leg alone.
     gravity : m/s².
-    crouch_knee_flexion, crouch_ankle_dorsiflexion : rad, the static initial posture (foot
-        flat; reading note: knee 90°, ankle 20° dorsiflexed).
+    crouch_knee_flexion, crouch_ankle_dorsiflexion : rad, the static initial posture (reading
+        note: knee 90°, ankle 20° dorsiflexed), held by the least activations (Σ a²) that
+        keep it static; the note's a = a_min is not static (the leg falls). The ankle angle
+        None: the dorsiflexion that puts the whole-body COM ``crouch_com_margin`` in front of
+        the heel (a point mass at the hip behind the heel cannot be held statically).
+    crouch_com_margin : m, see above.
+    body_crouch_knee_flexion : rad, the crouch's knee flexion of :meth:`with_body_mass`.
     minimum_activation : a_min of the seed's Eq. 12; the excitation u ∈ [0, 1] enters A&P Eq. 2
         as a_min + (1 − a_min) u, so a stays ≥ a_min.
     rise_time_constant, fall_time_constant : s, A&P 2001 Eq. 2 (22 ms, 200 ms).
@@ -122,8 +127,10 @@ class JumpSpec:
         when it has not left the ground after the 6 intervals.
     final_time_bounds : s, the free lift-off time.
     sequence : (muscle, intervals on) pairs of the hand-set baseline (seed §4.3).
-    squat_jump : the knee only extends (knee speed ≥ 0): a squat jump from the static crouch,
-        no countermovement (which the optimizer otherwise finds from some guesses).
+    squat_jump : a squat jump: the centre of mass never moves down (ẏ_com ≥ 0) and the knee
+        only extends (knee speed ≥ 0): no countermovement and no rocking on the heel spring,
+        which the optimizer otherwise finds from some guesses (pumping energy until the
+        latest lift-off allowed, or rising on the toes while flexing the knee further).
     """
 
     segments: tuple[SegmentSpec, ...] = SEED_SEGMENTS
@@ -131,7 +138,9 @@ class JumpSpec:
     body_mass: float | None = None
     gravity: float = 9.80665
     crouch_knee_flexion: float = math.radians(90.0)
-    crouch_ankle_dorsiflexion: float = math.radians(20.0)
+    crouch_ankle_dorsiflexion: float | None = math.radians(20.0)
+    crouch_com_margin: float = 0.02
+    body_crouch_knee_flexion: float = math.radians(70.0)
     minimum_activation: float = 0.01
     rise_time_constant: float = 0.022
     fall_time_constant: float = 0.200
@@ -179,5 +188,12 @@ class JumpSpec:
         return tuple(muscle.name for muscle in self.muscles)
 
     def with_body_mass(self, body_mass: float | None) -> JumpSpec:
-        """This spec with another ``body_mass`` (kg or None)."""
-        return replace(self, body_mass=body_mass)
+        """This spec with another ``body_mass`` (kg or None). With a body mass the crouch is
+        ``body_crouch_knee_flexion`` with the ankle angle solved (COM over the foot,
+        ``crouch_ankle_dorsiflexion`` None): the point mass at the hip cannot be held
+        statically at 90° of knee flexion (TA cannot balance the plantarflexors' passive
+        force at the 40° of dorsiflexion that brings the COM over the foot)."""
+        if body_mass is None:
+            return replace(self, body_mass=None)
+        return replace(self, body_mass=body_mass, crouch_ankle_dorsiflexion=None,
+                       crouch_knee_flexion=self.body_crouch_knee_flexion)
