@@ -11,11 +11,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import time
 from dataclasses import replace
 from pathlib import Path
 
+from staticdyn.errors import DataError
 from staticdyn.scenarios.jump.model import jump_model
 from staticdyn.scenarios.jump.problem import solve_jump
 from staticdyn.scenarios.jump.spec import JumpSpec
@@ -36,6 +38,7 @@ def main() -> None:
     body = seed.with_body_mass(75.0)
     cases = [
         ("seed leg (24.85 kg)", seed),
+        ("seed leg, piecewise-constant excitations", seed),
         ("75 kg", body),
         ("75 kg, F0M x2 (two legs' muscles)", _scaled(body, force=2.0)),
         ("75 kg, moment arms x1.25", _scaled(body, arms=1.25)),
@@ -58,7 +61,15 @@ def main() -> None:
     rows = []
     for label, spec in cases:
         started = time.perf_counter()
-        result = solve_jump(jump_model(spec), "crouch", progress=False)
+        excitations = "piecewise-constant" if "piecewise" in label else "continuous"
+        try:
+            result = solve_jump(jump_model(spec), "crouch", progress=False,
+                                excitations=excitations,
+                                mesh_intervals=36 if excitations != "continuous" else 40)
+        except DataError as error:  # e.g. no activations hold the crouch
+            rows.append({"case": label, "status": str(error)})
+            print(f"{label:48s} {error}", flush=True)
+            continue
         wall = time.perf_counter() - started
         rows.append({"case": label, "status": result.solution.status,
                      "jump_height_m": result.jump_height, "lift_off_time_s": result.lift_off_time,
@@ -68,8 +79,13 @@ def main() -> None:
               f"lift-off {result.lift_off_time:.3f} s, {result.solution.iterations} it, "
               f"IPOPT {result.solution.solve_seconds:.1f} s, wall {wall:.1f} s", flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"machine": platform.processor() or platform.machine(),
-                                    "cases": rows}, indent=2) + "\n")
+    model_name = next((line.split(":", 1)[1].strip() for line in
+                       Path("/proc/cpuinfo").read_text().splitlines()
+                       if line.startswith("model name")), platform.machine()) \
+        if Path("/proc/cpuinfo").exists() else platform.machine()
+    args.out.write_text(json.dumps({"cpu": model_name, "load_average": os.getloadavg(),
+                                    "date": time.strftime("%Y-%m-%d"), "cases": rows},
+                                   indent=2) + "\n")
 
 
 if __name__ == "__main__":

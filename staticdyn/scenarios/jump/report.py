@@ -31,17 +31,19 @@ from staticdyn.scenarios.jump.static_comparison import compare_with_static
 
 __all__ = ["ONSET_THRESHOLD", "extensor_order", "onset_order", "run_jump"]
 
-#: An activation's onset: the first time it exceeds this (a_min = 0.01 at rest).
+#: An activation's onset: the first time it exceeds its value in the static crouch by this.
 ONSET_THRESHOLD = 0.2
 
 
 def onset_order(time: np.ndarray, activations: pd.DataFrame,
                 threshold: float = ONSET_THRESHOLD) -> list[dict]:
-    """Muscles in order of activation onset (first time a ≥ ``threshold``), s; muscles that
-    never reach it come last with ``onset_s`` None."""
+    """Muscles in order of activation onset (first time a ≥ a(0) + ``threshold``: the crouch
+    is held by some activations already), s; muscles that never rise so far come last with
+    ``onset_s`` None."""
     onsets = []
     for name in activations.columns:
-        above = np.flatnonzero(activations[name].to_numpy() >= threshold)
+        values = activations[name].to_numpy()
+        above = np.flatnonzero(values >= values[0] + threshold)
         onsets.append({"muscle": name.removesuffix("_activation"),
                        "onset_s": float(time[above[0]]) if above.size else None})
     return sorted(onsets, key=lambda item: (item["onset_s"] is None, item["onset_s"] or 0.0))
