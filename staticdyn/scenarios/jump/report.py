@@ -31,6 +31,9 @@ from staticdyn.scenarios.jump.static_comparison import compare_with_static
 
 __all__ = ["ONSET_THRESHOLD", "extensor_order", "onset_order", "run_jump"]
 
+#: m, the seed's own hand-set result (§4.3, "~17 cm", with its own, lost, equations).
+SEED_REPORTED_JUMP_HEIGHT = 0.17
+
 #: An activation's onset: the first time it exceeds its value in the static crouch by this.
 ONSET_THRESHOLD = 0.2
 
@@ -109,7 +112,7 @@ def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, stati
     figure.tight_layout()
     save(figure, "excitations_activations.png")
 
-    figure, ax = plt.subplots(figsize=(7, 4))
+    figure, ax = plt.subplots(figsize=(9.5, 4))
     for colour, name in zip(("tab:blue", "tab:orange", "tab:green"), COORDINATES, strict=True):
         ax.plot(time, np.degrees(solution.states[name]), color=colour,
                 label=f"{name} (optimum)")
@@ -118,7 +121,7 @@ def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, stati
     ax.set_xlabel("time (s)")
     ax.set_ylabel("angle (deg)")
     ax.set_title("Joint angles: foot (heel rise +), ankle (dorsiflexion +), knee (extension +)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     figure.tight_layout()
     save(figure, "joint_angles.png")
 
@@ -229,6 +232,9 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
     activations = solution.states[[f"{m}_activation" for m in spec.muscle_names]]
     order = onset_order(solution.time, activations)
     heights = [s.jump_height for s in solves if s.solution.success]
+    toe = [float(model.outputs(x, u)[2]) for x, u in zip(solution.states.to_numpy(),
+                                                          solution.controls.to_numpy(),
+                                                          strict=True)]
     summary = {
         "scenario": "jump",
         "excitations": excitations,
@@ -239,6 +245,7 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
         "apex_height_m": best.apex_height,
         "standing_com_height_m": model.standing_com_height,
         "baseline_jump_height_m": baseline.jump_height,
+        "seed_reported_jump_height_m": SEED_REPORTED_JUMP_HEIGHT,
         "baseline_lifted_off": baseline.lifted_off,
         "baseline_lift_off_time_s": baseline.lift_off_time,
         "lift_off_time_s": best.lift_off_time,
@@ -247,6 +254,8 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
         "solve_seconds": solution.solve_seconds,
         "max_constraint_violation": solution.max_constraint_violation,
         "mesh_intervals": mesh_intervals,
+        "lift_off_time_at_bound": bool(best.lift_off_time >= spec.final_time_bounds[1] - 1e-4),
+        "min_toe_vertical_force_n": min(toe),
         "guess": best.guess,
         "guesses": [{"guess": s.guess, "status": s.solution.status,
                      "jump_height_m": s.jump_height, "lift_off_time_s": s.lift_off_time,

@@ -19,7 +19,7 @@ from staticdyn.scenarios.jump.model import JumpModel
 from staticdyn.static.problem import FrameData
 from staticdyn.static.qp import solve_frames
 
-__all__ = ["static_activations", "compare_with_static"]
+__all__ = ["static_activations", "compare_with_static", "rigid_tendon_fiber_velocities"]
 
 _MUSCLE = DeGrooteFregly2016Model()
 
@@ -31,6 +31,18 @@ def _node_outputs(model: JumpModel, solution: DynamicSolution) -> dict[str, np.n
     rows = [model.outputs(xi, ui) for xi, ui in zip(x, u, strict=True)]
     return {name: np.array([np.asarray(row[k]).reshape(-1) for row in rows])
             for k, name in enumerate(names)}
+
+
+def rigid_tendon_fiber_velocities(model: JumpModel, solution: DynamicSolution) -> np.ndarray:
+    """(n_nodes, 6) normalized fiber velocities (v_max units) a rigid tendon would impose on
+    the optimum's muscle-tendon lengths and speeds (below −1: faster than v_max, no force)."""
+    outputs = _node_outputs(model, solution)
+    qd = solution.states.iloc[:, 3:6].to_numpy()
+    speed = -(qd @ model.moment_arms)
+    length = outputs["muscle_tendon_length"]
+    return np.column_stack([
+        _MUSCLE.rigid_tendon_fiber_state(params, length[:, i], speed[:, i])[1]
+        for i, params in enumerate(model.parameters)])
 
 
 def static_activations(model: JumpModel, solution: DynamicSolution, muscles: str
@@ -86,13 +98,15 @@ def compare_with_static(model: JumpModel, solution: DynamicSolution) -> dict:
     (dynamic, static), the RMS difference, and ``max_rise_rate`` (1/s) of the static
     activations beside the fastest rise A&P Eq. 2 allows from the same activation
     ((1 − a)(1/τ_rise + 1/τ_fall), u = 1), with the fraction of intervals whose static rise is
-    faster than that bound; plus the activations themselves (``tables``, not JSON).
+    faster than that bound, and (``flv``) the fraction of frames where a rigid tendon would
+    make the fiber shorten faster than v_max; plus the activations (``tables``, not JSON).
     """
     spec = model.spec
     dynamic = solution.states[[f"{m}_activation" for m in spec.muscle_names]].to_numpy()
     time = solution.time
     result: dict = {"frames": int(time.size), "tables": {}}
     ceiling = 1.0 / spec.rise_time_constant + 1.0 / spec.fall_time_constant
+    rigid = rigid_tendon_fiber_velocities(model, solution)
     for kind in ("ideal", "flv"):
         activations, status = static_activations(model, solution, kind)
         static = activations.to_numpy()
@@ -109,6 +123,9 @@ def compare_with_static(model: JumpModel, solution: DynamicSolution) -> dict:
                 "fraction_faster_than_activation_dynamics": float(
                     np.mean(rise[:, j] > allowed[:, j] + 1e-9)),
             }
+            if kind == "flv":
+                muscles[name]["fraction_rigid_tendon_faster_than_vmax"] = float(
+                    np.mean(rigid[:, j] < -1.0))
         result[kind] = {"infeasible_frames": int(np.sum(status.to_numpy() != "solved")),
                         "muscles": muscles,
                         "mean_rms_difference": float(np.mean(
