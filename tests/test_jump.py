@@ -134,3 +134,12 @@ def test_cli_writes_the_summary(tmp_path):
     assert (out / "skeleton.osim").exists()
     assert summary["extensor_onset_order"] in ("proximal-to-distal", "distal-to-proximal",
                                                "simultaneous", "mixed", "not recruited")
+
+
+def test_cli_refuses_a_body_mass_below_the_leg_and_writes_nothing(tmp_path, capsys):
+    from staticdyn.cli import main
+
+    out = tmp_path / "jump"
+    assert main(["scenario", "jump", "--body-mass", "20", "--out", str(out)]) == 2
+    assert "24.85" in capsys.readouterr().err
+    assert not out.exists()

@@ -274,7 +274,14 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
         "wall_seconds": None,
     }
     with staged_directory(out) as staging:
-        solution.to_sto(staging)
+        if solution.success:
+            solution.to_sto(staging)
+        else:  # as `staticdyn dynamic` does: a failed solve's last iterate, never solution.sto
+            from staticdyn.gait.run import FAILED_SOLUTION_FILE
+
+            write_storage(solution.table(), staging / FAILED_SOLUTION_FILE,
+                          name=solution.problem.name)
+            summary["worst_constraint"] = str(solution.worst_constraint)
         from staticdyn.model.osim import write_osim
 
         write_osim(model.skeleton, staging / "skeleton.osim")
