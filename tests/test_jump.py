@@ -90,7 +90,7 @@ def test_forward_simulation_of_the_optimal_excitations_reproduces_the_height(red
     check = simulate(model, interpolated_excitation(solution.time, excitations),
                      1.2 * result.lift_off_time, min_lift_off_time=0.5 * result.lift_off_time)
     assert check.lifted_off
-    assert check.jump_height == pytest.approx(result.jump_height, rel=0.02)
+    assert check.jump_height == pytest.approx(result.jump_height, rel=0.01)  # issue 13: 1 %
 
 
 def test_piecewise_constant_excitations_cannot_beat_free_ones():
