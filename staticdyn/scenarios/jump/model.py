@@ -33,38 +33,18 @@ from staticdyn.model.muscles.degroote2016 import DeGrooteFregly2016Model
 from staticdyn.model.muscles.parameters import DeGrooteFregly2016MuscleParameters
 from staticdyn.scenarios.jump.spec import JumpSpec
 
-__all__ = ["COORDINATES", "JumpModel", "crouch_ankle_dorsiflexion", "jump_model",
-           "skeleton_model"]
+__all__ = ["COORDINATES", "JumpModel", "jump_model", "skeleton_model"]
 
 COORDINATES = ("foot_angle", "ankle_angle", "knee_angle")
 _MUSCLE = DeGrooteFregly2016Model()
 _FLIP = (0.0, math.pi, 0.0)  # the toe joint's parent frame: its z is ground's −z (faces +x)
 
 
-def crouch_ankle_dorsiflexion(spec: JumpSpec) -> float:
-    """rad: the spec's, or (None) the one putting the COM ``crouch_com_margin`` m in front of
-    the heel with the foot flat and the knee at the crouch's flexion."""
-    if spec.crouch_ankle_dorsiflexion is not None:
-        return float(spec.crouch_ankle_dorsiflexion)
-    from scipy.optimize import brentq
-
-    from staticdyn.model.multibody import forward_kinematics_function
-
-    model = skeleton_model(spec, ankle=0.0)
-    kinematics = forward_kinematics_function(model)
-    heel = -spec.segments[0].length
-
-    def margin(ankle: float) -> float:
-        com_x = float(kinematics(np.array([0.0, ankle, -spec.crouch_knee_flexion]))[3][0])
-        return com_x - heel - spec.crouch_com_margin
-
-    return float(brentq(margin, 0.0, math.radians(80.0)))
-
-
-def skeleton_model(spec: JumpSpec, ankle: float | None = None) -> Model:
+def skeleton_model(spec: JumpSpec) -> Model:
     """The bodies and joints of seed Table 1 (COM at mid-length, I = m l²/12), as a Model.
 
-    ``ankle`` : rad, the ankle coordinate's default value (default: the crouch's).
+    The coordinates' default values are the crouch's knee and the spec's ankle angle (0 when
+    it is solved, see :attr:`JumpModel.crouch`).
 
     Returns
     -------
@@ -89,7 +69,7 @@ def skeleton_model(spec: JumpSpec, ankle: float | None = None) -> Model:
     joints = (
         pin("toe", "ground", (0.0, 0.0, 0.0), "foot", "foot_angle", 0.0, _FLIP),
         pin("ankle", "foot", (foot.length, 0.0, 0.0), "shank", "ankle_angle",
-            crouch_ankle_dorsiflexion(spec) if ankle is None else ankle),
+            spec.crouch_ankle_dorsiflexion or 0.0),
         pin("knee", "shank", (0.0, shank.length, 0.0), "thigh", "knee_angle",
             -spec.crouch_knee_flexion),
         Joint("hip", "WeldJoint", OffsetFrame("thigh_hip", "thigh", (0.0, thigh.length, 0.0)),
@@ -142,6 +122,7 @@ class JumpModel:
         self.reference_pose = np.array([0.0, spec.reference_ankle_angle,
                                         spec.reference_knee_angle])
         self._initial: np.ndarray | None = None
+        self._crouch: np.ndarray | None = None
         self.reference_lengths = np.array([
             m.tendon_slack_length + m.optimal_fiber_length * math.cos(m.pennation_angle_at_optimal)
             for m in spec.muscles])
@@ -244,6 +225,7 @@ class JumpModel:
         self.com_vertical_velocity = casadi.Function("jump_com_velocity", [x], [com_vy], ["x"],
                                                      ["com_vy"])
         self.com_height = casadi.Function("jump_com_height", [q], [com_y], ["q"], ["com_y"])
+        self._com_x = casadi.Function("jump_com_x", [q], [com[0]])
         self.state_names = ([*COORDINATES] + [f"{c}_speed" for c in COORDINATES]
                             + [f"{m}_activation" for m in spec.muscle_names]
                             + [f"{m}_fiber_length" for m in spec.muscle_names])
@@ -253,9 +235,41 @@ class JumpModel:
     # -- postures ------------------------------------------------------------------------
     @property
     def crouch(self) -> np.ndarray:
-        """(3,) rad, the initial posture (foot flat)."""
-        return np.array([0.0, crouch_ankle_dorsiflexion(self.spec),
-                         -self.spec.crouch_knee_flexion])
+        """(3,) rad, the initial posture with the foot flat: the spec's ankle angle, or (None)
+        the one that puts the COM ``crouch_com_margin`` in front of the heel once the heel
+        spring has taken the static load (the foot sinks, tilting the leg back). Cached."""
+        if self._crouch is None:
+            spec = self.spec
+            if spec.crouch_ankle_dorsiflexion is not None:
+                ankle = float(spec.crouch_ankle_dorsiflexion)
+            else:
+                from scipy.optimize import brentq
+
+                ankle = float(brentq(self._com_margin, 0.0, math.radians(44.0), xtol=1e-10))
+            self._crouch = np.array([0.0, ankle, -spec.crouch_knee_flexion])
+        return self._crouch.copy()
+
+    def _static_foot_angle(self, ankle: float, knee: float) -> float:
+        """rad, the foot angle at which the heel spring balances the toe coordinate at rest
+        (no muscle crosses the toe: the 1-D root of its generalized force)."""
+        from scipy.optimize import brentq
+
+        n = self.n_muscles
+        rest = np.concatenate([np.zeros(3), np.full(n, self.spec.minimum_activation),
+                               np.ones(n)])
+
+        def toe(foot: float) -> float:
+            return float(self._static_torque(np.concatenate([[foot, ankle, knee], rest]))[0])
+
+        return float(brentq(toe, -0.2, 0.0, xtol=1e-14))
+
+    def _com_margin(self, ankle: float) -> float:
+        """m, COM ahead of the heel minus the wanted margin, in the static crouch."""
+        knee = -self.spec.crouch_knee_flexion
+        q = np.array([self._static_foot_angle(ankle, knee), ankle, knee])
+        com_x = float(self._com_x(q))
+        heel_x = -self.spec.segments[0].length * math.cos(q[0])
+        return com_x - heel_x - self.spec.crouch_com_margin
 
     @property
     def standing_com_height(self) -> float:
@@ -289,20 +303,12 @@ class JumpModel:
         return self._initial.copy()
 
     def _static_crouch(self) -> np.ndarray:
-        from scipy.optimize import brentq
 
         from staticdyn.errors import DataError
 
         n, spec = self.n_muscles, self.spec
-        # 1. the foot: no muscle crosses the toe, so with q̈ = q̇ = 0 the heel spring alone
-        #    balances the toe coordinate's generalized force (a 1-D root in the foot angle)
-        rest = np.concatenate([np.zeros(3), np.full(n, spec.minimum_activation), np.ones(n)])
-
-        def toe_acceleration(foot: float) -> float:
-            x = np.concatenate([[foot], self.crouch[1:], rest])
-            return float(self._static_torque(x)[0])
-
-        foot = brentq(toe_acceleration, -0.2, 0.0, xtol=1e-14)
+        # 1. the foot: the heel spring alone balances the toe coordinate
+        foot = self._static_foot_angle(self.crouch[1], self.crouch[2])
         # 2. ankle and knee: least Σ a² whose tendon forces, in isometric equilibrium, balance
         #    the static moments (A&P 2001 Eqs. 13-14 on this model's compliant muscles)
         a, fiber = casadi.SX.sym("a", n), casadi.SX.sym("fiber", n)

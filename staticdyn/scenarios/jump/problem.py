@@ -131,6 +131,10 @@ def jump_problem(model: JumpModel, excitations: str = "continuous",
                            labels=list(spec.muscle_names)),
             PathConstraint("vertical ground force", force, 0.0, np.inf, labels=["F_y"],
                            scale=weight)]
+    if spec.unilateral_toe:  # the toe pushes, never pulls (the heel spring only pushes)
+        toe = _node_function(model, "jump_toe_force", lambda x, u: model.outputs(x, u)[2])
+        path.append(PathConstraint("toe vertical force", toe, 0.0, np.inf, labels=["F_y,toe"],
+                                   scale=weight))
     if spec.squat_jump:  # no countermovement: the centre of mass never moves down
         rising = _node_function(model, "jump_com_rising",
                                 lambda x, u: model.com_vertical_velocity(x))

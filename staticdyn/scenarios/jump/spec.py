@@ -104,8 +104,10 @@ class JumpSpec:
     crouch_knee_flexion, crouch_ankle_dorsiflexion : rad, the static initial posture (reading
         note: knee 90°, ankle 20° dorsiflexed), held by the least activations (Σ a²) that
         keep it static; the note's a = a_min is not static (the leg falls). The ankle angle
-        None: the dorsiflexion that puts the whole-body COM ``crouch_com_margin`` in front of
-        the heel (a point mass at the hip behind the heel cannot be held statically).
+        None (the default): the dorsiflexion that puts the whole-body COM
+        ``crouch_com_margin`` in front of the heel in the static crouch (22° for the leg
+        alone; with the note's 20° the sunk heel tilts the COM behind the heel and the toe
+        would have to pull).
     crouch_com_margin : m, see above.
     body_crouch_knee_flexion : rad, the crouch's knee flexion of :meth:`with_body_mass`.
     minimum_activation : a_min of the seed's Eq. 12; the excitation u ∈ [0, 1] enters A&P Eq. 2
@@ -127,6 +129,8 @@ class JumpSpec:
         when it has not left the ground after the 6 intervals.
     final_time_bounds : s, the free lift-off time.
     sequence : (muscle, intervals on) pairs of the hand-set baseline (seed §4.3).
+    unilateral_toe : the toe's vertical force ≥ 0 (the pin pushes, never pulls, so the centre
+        of pressure stays on the foot); off: the seed's hinge, bilateral.
     squat_jump : a squat jump: the centre of mass never moves down (ẏ_com ≥ 0) and the knee
         only extends (knee speed ≥ 0): no countermovement and no rocking on the heel spring,
         which the optimizer otherwise finds from some guesses (pumping energy until the
@@ -138,7 +142,7 @@ class JumpSpec:
     body_mass: float | None = None
     gravity: float = 9.80665
     crouch_knee_flexion: float = math.radians(90.0)
-    crouch_ankle_dorsiflexion: float | None = math.radians(20.0)
+    crouch_ankle_dorsiflexion: float | None = None
     crouch_com_margin: float = 0.02
     body_crouch_knee_flexion: float = math.radians(70.0)
     minimum_activation: float = 0.01
@@ -160,6 +164,7 @@ class JumpSpec:
     final_time_bounds: tuple[float, float] = (0.1, 0.8)
     sequence: tuple[tuple[str, tuple[int, ...]], ...] = SEED_SEQUENCE
     squat_jump: bool = True
+    unilateral_toe: bool = True
 
     def __post_init__(self) -> None:
         from staticdyn.errors import DataError
@@ -188,12 +193,11 @@ class JumpSpec:
         return tuple(muscle.name for muscle in self.muscles)
 
     def with_body_mass(self, body_mass: float | None) -> JumpSpec:
-        """This spec with another ``body_mass`` (kg or None). With a body mass the crouch is
-        ``body_crouch_knee_flexion`` with the ankle angle solved (COM over the foot,
-        ``crouch_ankle_dorsiflexion`` None): the point mass at the hip cannot be held
-        statically at 90° of knee flexion (TA cannot balance the plantarflexors' passive
-        force at the 40° of dorsiflexion that brings the COM over the foot)."""
+        """This spec with another ``body_mass`` (kg or None). With a body mass the crouch's
+        knee flexion is ``body_crouch_knee_flexion``: the point mass at the hip cannot be held
+        statically at 90° (TA cannot balance the plantarflexors' passive force at the ~40° of
+        dorsiflexion that brings the COM over the foot)."""
         if body_mass is None:
             return replace(self, body_mass=None)
-        return replace(self, body_mass=body_mass, crouch_ankle_dorsiflexion=None,
+        return replace(self, body_mass=body_mass,
                        crouch_knee_flexion=self.body_crouch_knee_flexion)
