@@ -51,6 +51,8 @@ def main() -> None:
         ("75 kg, F0M x2, v_max 15 L0M/s",
          replace(_scaled(body, force=2.0), max_contraction_velocity=15.0)),
         ("75 kg, F0M x3", _scaled(body, force=3.0)),
+        ("75 kg, F0M x2, v_max 15 L0M/s, arms x0.75",
+         replace(_scaled(body, force=2.0, arms=0.75), max_contraction_velocity=15.0)),
         ("seed leg, optimal lengths at knee -30 deg",
          replace(seed, reference_knee_angle=math.radians(-30.0))),
         ("seed leg, moment arms x1.25", _scaled(seed, arms=1.25)),

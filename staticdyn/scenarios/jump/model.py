@@ -245,7 +245,16 @@ class JumpModel:
             else:
                 from scipy.optimize import brentq
 
-                ankle = float(brentq(self._com_margin, 0.0, math.radians(44.0), xtol=1e-10))
+                from staticdyn.errors import DataError
+
+                try:
+                    ankle = float(brentq(self._com_margin, 0.0, math.radians(44.0),
+                                         xtol=1e-10))
+                except ValueError as error:
+                    raise DataError("jump: no ankle angle in 0-44 deg puts the COM "
+                                    f"{spec.crouch_com_margin} m in front of the heel at "
+                                    f"{math.degrees(spec.crouch_knee_flexion):.0f} deg of "
+                                    "knee flexion") from error
             self._crouch = np.array([0.0, ankle, -spec.crouch_knee_flexion])
         return self._crouch.copy()
 
@@ -266,7 +275,11 @@ class JumpModel:
     def _com_margin(self, ankle: float) -> float:
         """m, COM ahead of the heel minus the wanted margin, in the static crouch."""
         knee = -self.spec.crouch_knee_flexion
-        q = np.array([self._static_foot_angle(ankle, knee), ankle, knee])
+        try:
+            foot = self._static_foot_angle(ankle, knee)
+        except ValueError:  # no heel load at all: the COM is ahead of the toe
+            return 1.0
+        q = np.array([foot, ankle, knee])
         com_x = float(self._com_x(q))
         heel_x = -self.spec.segments[0].length * math.cos(q[0])
         return com_x - heel_x - self.spec.crouch_com_margin
