@@ -83,6 +83,32 @@ def test_reduced_solve_converges_and_beats_the_seed_baseline(reduced):
     assert result.jump_height > 0.0
 
 
+def test_reduced_optimum_is_a_squat_jump_with_a_pushing_toe(reduced):
+    model, _, result = reduced
+    solution = result.solution
+    x, u = solution.states.to_numpy(), solution.controls.to_numpy()
+    rising = np.array([float(model.com_vertical_velocity(xi)) for xi in x])
+    toe = np.array([float(model.outputs(xi, ui)[2]) for xi, ui in zip(x, u, strict=True)])
+    assert rising.min() > -1e-6  # m/s: the COM never descends
+    assert toe.min() > -1e-3 * model.spec.total_mass * model.spec.gravity
+    assert solution.states["knee_angle_speed"].min() > -1e-6
+    assert solution.states["knee_angle"].iloc[-1] > solution.states["knee_angle"].iloc[0]
+
+
+def test_seed_sequence_follows_section_4_3():
+    from staticdyn.scenarios.jump.simulate import seed_sequence_excitation
+
+    model = jump_model(JumpSpec())
+    excitation, edges = seed_sequence_excitation(model)
+    width = model.spec.baseline_interval
+    names = list(model.spec.muscle_names)
+    on = {k: {m for m, value in zip(names, excitation((k - 0.5) * width), strict=True) if value}
+          for k in range(1, 7)}
+    assert on == {1: set(), 2: {"HAMS"}, 3: {"VAS"}, 4: {"VAS", "SOL", "OPF"},
+                  5: {"VAS", "SOL", "OPF"}, 6: {"VAS", "SOL", "OPF", "GAS"}}
+    assert edges == pytest.approx([width * k for k in range(1, 7)])
+
+
 def test_forward_simulation_of_the_optimal_excitations_reproduces_the_height(reduced):
     model, _, result = reduced
     solution = result.solution
