@@ -5,7 +5,9 @@ From the static crouch (fixed initial state) to lift-off at a free final time: m
 apex height of the centre of mass, y + ẏ²/2g at lift-off (seed Eq. 15, Pandy et al. 1990's
 form), subject to the dynamics (seed Eqs. 1, 11, 12: explicit skeletal dynamics, A&P 2001 Eq. 2
 activation, the fiber velocity an implicit control), the tendon-equilibrium residuals, a
-non-negative vertical ground force and, at the final time, a zero one (seed Eq. 17).
+non-negative vertical ground force and, at the final time, a zero one (seed Eq. 17); with the
+spec's defaults also a toe that only pushes and a squat jump (the COM never descends, the knee
+only extends). Every choice is in :class:`~staticdyn.scenarios.jump.spec.JumpSpec`.
 """
 
 from __future__ import annotations
