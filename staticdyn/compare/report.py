@@ -251,8 +251,8 @@ def _extra_sections(inputs: ComparisonInputs) -> str:
                      "<code>summary.json</code> (in <code>dynamic/</code> when this report "
                      "solved it); speed, stance and ground reactions emerge from the "
                      "optimization, none is imposed.</p>\n"
-                     + _html_table(walk, {"value": "value", "expected": "expected (human "
-                                          "walking; issue 11's bounds)"}, "measure"))
+                     + _html_table(walk, {"value": "value",
+                                          "expected": "expected of human walking"}, "measure"))
     if inputs.measured is not None:
         parts.append("<h3>Against subject01 walk1 (full cycle, right leg)</h3>\n"
                      + _html_table(inputs.measured.table, _MEASURED_HEADERS, "quantity"))
@@ -275,8 +275,8 @@ def _muscle_groups(inputs: ComparisonInputs, per_figure: int = 12) -> list[list[
 
 
 def _walk_table(inputs: ComparisonInputs) -> pd.DataFrame:
-    """The dynamic solution's walk (its summary.json) beside subject01's and the bounds of
-    issue 11's acceptance, where the summary has them (3-D)."""
+    """The dynamic solution's walk (its summary.json) beside what human walking shows
+    (subject01's and the ranges of healthy gait), where the summary has them (3-D)."""
     d = inputs.dynamic_summary
     grf = d.get("vertical_grf") or {}
     sagittal = d.get("sagittal_vs_subject01") or {}

@@ -31,16 +31,17 @@ spheres, ligament torques on 13 axes):
   activations are free (A&P's a_m(0) controls).
 - **speed** emerges: no speed constraint.
 - **actuators**: none (no residuals or reserves; the pelvis is driven by contact and muscles).
-- **guess**: the ``subject01-3d-tracking`` solution (:data:`staticdyn.gait.problems.
-  GUESS_PROBLEM`), its excitations re-derived for Eq. 2 from its activations
-  (:func:`anderson_pandy_excitations`), tendon forces from the rigid-tendon muscle forces.
-- **solve, a departure** (:func:`staged_gait_problem`): the tracking solution violates the
-  fixed initial joint states (498 N pelvis_tz residual at t0, through the contact spheres), and
-  from there IPOPT's barrier pushed every activation to ≈ 0.5 (13 → 35 J/(kg m), measured with
-  the exact Hessian and with L-BFGS); so a feasibility stage (these constraints, the tracking
-  problem's IK + effort objective) runs first, then Eq. 9 from its solution (monotone barrier,
-  μ₀ = 1e-4, L-BFGS). Measured at 25 intervals (docs/ap2001_3d.md): stage 1 Solve_Succeeded
-  (194 iterations, 342 s); stage 2 Solve_Succeeded (384 iterations, 310 s).
+- **guess**: the ``subject01-3d-tracking`` solution with the same initial joint states fixed
+  (:data:`staticdyn.gait.problems.GUESS_PROBLEM`, ``GUESS_OPTIONS``), its excitations
+  re-derived for Eq. 2 from its activations (:func:`anderson_pandy_excitations`), tendon forces
+  from the rigid-tendon muscle forces.
+- **solve, a departure** (:func:`staged_gait_problem`): a feasibility stage (these
+  constraints, the tracking problem's IK + effort objective) first, from the guess: the
+  tracking solution is not consistent with A&P Eq. 2's activation dynamics and compliant
+  tendons, and from an infeasible start IPOPT's barrier pushed every activation to ≈ 0.5 (13 →
+  35 J/(kg m), measured with the exact Hessian and with L-BFGS); then Eq. 9 from its solution
+  (monotone barrier, μ₀ = 1e-4, L-BFGS, IPOPT's acceptable termination on L-BFGS's flat tail:
+  :data:`PREDICTIVE_IPOPT`). Measured iterations and times: docs/ap2001_3d.md.
 """
 
 from __future__ import annotations
