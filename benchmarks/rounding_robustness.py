@@ -21,7 +21,9 @@ objective, iterations, status and seconds of every run, and the spread of the ob
 (max − min) / min; the acceptance bounds of the reliability issue are checked and printed
 (moco-2d-metabolics: every run ≤ Moco's 1.39272 + 0.1 %; moco-2d-tracking and
 moco-2d-predictive: spread ≤ 0.1 %; ap2001-2d: spread ≤ 0.5 %). Results, with the machine
-(``lscpu`` model name) and load averages, go to ``benchmarks/results/rounding_robustness.json``.
+(``lscpu`` model name) and load averages, go to ``benchmarks/results/rounding_robustness.json``,
+merged into what it holds: the problems solved replace their entries, each stamped with its own
+machine, load, date and commit; the other problems' entries stay.
 """
 
 from __future__ import annotations
@@ -175,9 +177,34 @@ def main(argv=None) -> int:
                   f"{c['max']:.6f}, bound {c['bound']}: {'holds' if c['holds'] else 'FAILS'}",
                   flush=True)
         record["machine"]["load_average_end"] = os.getloadavg()
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(record, indent=1))
+        record["problems"][problem].update(
+            machine=dict(record["machine"]), date=record["date"], commit=record["commit"],
+            ipopt=ipopt)
+        merge_results(args.out, record)
     return 0 if all(p["check"]["holds"] for p in record["problems"].values()) else 1
+
+
+def merge_results(path: Path, record: dict) -> None:
+    """Write ``record`` into ``path``, keeping the entries of problems it does not hold.
+
+    An entry kept from an earlier file without its own ``machine``/``date``/``commit`` gets
+    that file's, so every entry says where and when it was measured."""
+    merged = dict(record)
+    if path.is_file():
+        earlier = json.loads(path.read_text())
+        problems = {}
+        for name, entry in earlier.get("problems", {}).items():
+            entry = dict(entry)
+            for key in ("machine", "date", "commit", "ipopt"):
+                if key not in entry and key in earlier:
+                    entry[key] = earlier[key]
+            if "runs_note" in earlier and "date" not in earlier["problems"][name]:
+                entry.setdefault("note", earlier["runs_note"])
+            problems[name] = entry
+        problems.update(record["problems"])
+        merged["problems"] = problems
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(merged, indent=1))
 
 
 if __name__ == "__main__":

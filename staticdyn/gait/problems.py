@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -214,12 +215,21 @@ class GaitProblem:
     #: completes a guess read from a file for this problem (:func:`complete_guess`); None: the
     #: generic completion (tendon forces, displacement parameter).
     guess_completion: Callable[[Guess], Guess] | None = field(default=None, repr=False)
+    #: preliminary problems solved first, each from the previous end point
+    #: (:class:`staticdyn.gait.staging.SolveStage`); empty: one solve.
+    stages: tuple[Any, ...] = field(default=(), repr=False)
 
     def solve(self, mesh_intervals: int | Sequence[float] | None = None, **options: Any):
         """:func:`staticdyn.ocp.solve` of the problem with its IPOPT settings
         (``ipopt_options`` given here override them), on its default mesh and method unless
-        given."""
+        given; after its :attr:`stages` where it has any
+        (:func:`staticdyn.gait.staging.solve_in_stages`: the seconds are every solve's)."""
         from staticdyn.ocp.solve import solve
+
+        if self.stages:
+            from staticdyn.gait.staging import solve_in_stages
+
+            return solve_in_stages(self, self.stages, mesh_intervals, **options)
 
         ipopt = {**self.ipopt_options, **(options.pop("ipopt_options", None) or {})}
         options.setdefault("method", self.method)
@@ -509,6 +519,14 @@ def _derivative_controls(layout: GaitLayout) -> tuple[str, ...]:
                  if c.endswith("/acceleration") or "/implicitderiv_" in c)
 
 
+#: ap2001-2d's continuation (docs/robust_optima.md): PLACEHOLDER
+AP2001_2D_CONTINUATION: tuple[Mapping[str, Any], ...] = ({"effort_regularization": 1.0},)
+#: IPOPT settings of a solve started from a continuation stage's end point: a small initial
+#: barrier parameter, so IPOPT does not push the converged point back to the middle of its
+#: bounds (which would make the second solve as long, and as path-dependent, as the first).
+CONTINUED_IPOPT = {"mu_init": 1e-4}
+
+
 @dataclass(frozen=True)
 class AndersonPandy2DSpec:
     """Anderson & Pandy (2001)'s dynamic problem on the planar model, as data (built by
@@ -523,6 +541,11 @@ class AndersonPandy2DSpec:
     effort_regularization, acceleration_regularization : weights of the regularizations.
     ipopt : IPOPT settings (IPOPT's defaults: monotone barrier, exact Hessian).
     mesh_intervals, method : the default transcription.
+    continuation : the stages solved before the problem, each from the previous end point,
+        as the spec fields each changes (:class:`staticdyn.gait.staging.SolveStage`); ``()``:
+        one solve. Default: :data:`AP2001_2D_CONTINUATION`.
+    continued_ipopt : IPOPT settings of the problem's own solve when it follows a stage (over
+        ``ipopt``).
     """
 
     name: str = "ap2001-2d"
@@ -534,6 +557,9 @@ class AndersonPandy2DSpec:
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     mesh_intervals: int = 50
     method: str = "hermite-simpson"
+    continuation: tuple[Mapping[str, Any], ...] = field(
+        default_factory=lambda: AP2001_2D_CONTINUATION)
+    continued_ipopt: Mapping[str, Any] = field(default_factory=lambda: dict(CONTINUED_IPOPT))
 
 
 #: The named problems declared as specs here (the others: :data:`REGISTERED`).
@@ -582,6 +608,7 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
         acceleration_regularization_goal,
         ligament_penalty_goal,
     )
+    from staticdyn.gait.staging import SolveStage
     from staticdyn.model.passive import LIGAMENT_PENALTY_WEIGHT, ligament_torques_function
     from staticdyn.ocp.problem import Variable
 
@@ -641,5 +668,11 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
                    f"symmetric half cycle at the reference average speed, {tendon} tendons, "
                    + ("initial joint states of the reference gait"
                       if initial_joint_states == "reference" else "free initial states"))
-    return GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
-                       mesh_intervals=spec.mesh_intervals, method=spec.method)
+    stages = tuple(
+        SolveStage(f"continuation{k + 1}" if len(spec.continuation) > 1 else "continuation",
+                   partial(anderson_pandy_problem, replace(spec, continuation=(), **changes)),
+                   dict(changes))
+        for k, changes in enumerate(spec.continuation))
+    ipopt = {**spec.ipopt, **(spec.continued_ipopt if stages else {})}
+    return GaitProblem(spec.name, problem, layout, description, ipopt,
+                       mesh_intervals=spec.mesh_intervals, method=spec.method, stages=stages)

@@ -42,8 +42,11 @@ class NamedSolve:
     strategy : what the solver did, for ``summary.json``: ``starts`` (IPOPT runs of this
         problem whose best is kept), ``restarts`` (runs continued from an earlier end point),
         ``guess`` (where the initial guess came from), ``hessian_approximation``,
-        ``mu_strategy``, ``skeletal_dynamics``, and ``guess_solve_seconds`` /
-        ``guess_iterations`` / ``guess_status`` of the guess's own solve.
+        ``mu_strategy``, ``skeletal_dynamics``, ``guess_solve_seconds`` /
+        ``guess_iterations`` / ``guess_status`` of the guess's own solve, and for a staged
+        solve (:attr:`GaitProblem.stages`) ``stages`` (each stage's changes, status, objective,
+        iterations, seconds: :func:`staticdyn.gait.staging.stage_record`) and
+        ``iterations_all_stages``; the solution's ``solve_seconds`` covers every stage.
     """
 
     gait: GaitProblem
@@ -146,6 +149,11 @@ def solve_named_problem(name: str, mesh_intervals: int | None = None, *,
     strategy.update(hessian_approximation=ipopt.get("hessian_approximation", "exact"),
                     mu_strategy=ipopt.get("mu_strategy", "monotone"),
                     skeletal_dynamics=gait.layout.skeletal_dynamics)
+    stages = (solution.solver_statistics or {}).get("stages")
+    if stages:  # a staged solve (GaitProblem.stages): solve_seconds covers every stage
+        strategy.update(stages=stages, final_stage_iterations=solution.iterations,
+                        iterations_all_stages=solution.iterations
+                        + sum(s["iterations"] for s in stages))
     return NamedSolve(gait, solution, guess_solution, strategy)
 
 

@@ -1,0 +1,97 @@
+"""Staged solves: a named problem solved after one or more preliminary problems, each started
+from the previous one's end point (a continuation).
+
+A :class:`SolveStage` is declared with the problem (:attr:`GaitProblem.stages
+<staticdyn.gait.problems.GaitProblem.stages>`); :func:`solve_in_stages` runs the stages and
+then the problem itself, and returns the problem's solution with ``solve_seconds`` and
+``setup_seconds`` summed over every stage and each stage's figures in
+``solver_statistics["stages"]`` (what ``summary.json``'s ``solver_strategy`` reports).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from staticdyn.gait.problems import GaitProblem
+    from staticdyn.ocp.solution import DynamicSolution
+
+__all__ = ["SolveStage", "solve_in_stages", "stage_record"]
+
+@dataclass(frozen=True)
+class SolveStage:
+    """A preliminary problem solved before a named problem, from the previous end point.
+
+    Attributes
+    ----------
+    name : the stage's name (its IPOPT log is ``<stem>_<name><suffix>``).
+    build : builds the stage's problem (same states, controls and parameters as the final
+        one; built only when the stage is solved).
+    changes : what differs from the final problem, as data (e.g. ``{"effort_regularization":
+        1.0}``), recorded in the solution's statistics.
+    solve_options : :meth:`GaitProblem.solve` options of the stage (``max_iterations``,
+        ``tolerance``, ``ipopt_options``), over the stage problem's own.
+    """
+
+    name: str
+    build: Callable[[], GaitProblem] = field(repr=False)
+    changes: Mapping[str, Any] = field(default_factory=dict)
+    solve_options: Mapping[str, Any] = field(default_factory=dict)
+
+
+def stage_record(stage: SolveStage, solution: DynamicSolution) -> dict[str, Any]:
+    """What ``summary.json`` says of one stage's solve (JSON-ready)."""
+    return {"stage": stage.name, "changes": dict(stage.changes), "status": solution.status,
+            "objective": solution.objective, "iterations": solution.iterations,
+            "solve_seconds": solution.solve_seconds, "setup_seconds": solution.setup_seconds,
+            "max_constraint_violation": solution.max_constraint_violation}
+
+
+def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
+                    mesh_intervals: int | Sequence[float] | None = None,
+                    **options: Any) -> DynamicSolution:
+    """Solve each of ``stages`` in turn, then ``gait`` itself, each from the previous end point.
+
+    Parameters
+    ----------
+    gait : the final problem (its own :meth:`~GaitProblem.solve`, without its stages, is the
+        last solve; its ``ipopt_options`` are those of that solve).
+    stages : the stages, in order.
+    mesh_intervals : the mesh of every solve.
+    options : :meth:`GaitProblem.solve` options: ``guess`` starts the first stage (default: the
+        final problem's guess); the others (``max_iterations``, ``tolerance``,
+        ``ipopt_options``, ``blas_threads``, ``node_derivatives``, ``log_file`` ...) apply to
+        every solve, a stage's own ``solve_options`` over them (its ``ipopt_options`` under the
+        given ones, so a perturbation or a user's setting reaches every solve).
+
+    Returns
+    -------
+    DynamicSolution
+        The final solve's, with ``solve_seconds`` and ``setup_seconds`` the sums over every
+        solve and ``solver_statistics["stages"]`` a :func:`stage_record` per stage. A stage
+        that fails still hands its last iterate on (its status is recorded).
+    """
+    guess = options.pop("guess", None) or gait.problem.guess
+    log_file = options.get("log_file")
+    shared = dict(options)
+    records, solve_seconds, setup_seconds = [], 0.0, 0.0
+    for stage in stages:
+        stage_options = {**shared, **stage.solve_options}
+        stage_options["ipopt_options"] = {**(stage.solve_options.get("ipopt_options") or {}),
+                                          **(shared.get("ipopt_options") or {})}
+        if log_file is not None:
+            log = Path(log_file)
+            stage_options["log_file"] = log.with_name(f"{log.stem}_{stage.name}{log.suffix}")
+        solution = stage.build().solve(mesh_intervals, guess=guess, **stage_options)
+        records.append(stage_record(stage, solution))
+        solve_seconds += solution.solve_seconds
+        setup_seconds += solution.setup_seconds
+        guess = solution.to_guess()
+    solution = replace(gait, stages=()).solve(mesh_intervals, guess=guess, **options)
+    statistics = {**(solution.solver_statistics or {}), "stages": records}
+    return replace(solution, solver_statistics=statistics,
+                   solve_seconds=solution.solve_seconds + solve_seconds,
+                   setup_seconds=solution.setup_seconds + setup_seconds)
