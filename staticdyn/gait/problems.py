@@ -218,6 +218,9 @@ class GaitProblem:
     #: preliminary problems solved first, each from the previous end point
     #: (:class:`staticdyn.gait.staging.SolveStage`); empty: one solve.
     stages: tuple[Any, ...] = field(default=(), repr=False)
+    #: IPOPT settings of the problem's own solve when it follows its stages (over
+    #: ``ipopt_options``; e.g. a small initial barrier parameter).
+    continued_ipopt_options: Mapping[str, Any] = field(default_factory=dict)
 
     def solve(self, mesh_intervals: int | Sequence[float] | None = None, **options: Any):
         """:func:`staticdyn.ocp.solve` of the problem with its IPOPT settings
@@ -519,8 +522,12 @@ def _derivative_controls(layout: GaitLayout) -> tuple[str, ...]:
                  if c.endswith("/acceleration") or "/implicitderiv_" in c)
 
 
-#: ap2001-2d's continuation (docs/robust_optima.md): PLACEHOLDER
-AP2001_2D_CONTINUATION: tuple[Mapping[str, Any], ...] = ({"effort_regularization": 1.0},)
+#: ap2001-2d is solved coarse to fine (docs/robust_optima.md): first on 0.4 of the mesh
+#: (20 of 50 intervals), then on the full mesh from that solution. On the full mesh alone the
+#: excitations chatter (single-mesh-point bursts to full excitation; which points burst is a
+#: near-tie among many local optima, decided by the last bits of rounding: 0.58 % spread);
+#: the coarse mesh has few such bursts, and the fine solve from it is short and lands lower.
+AP2001_2D_STAGES: tuple[Mapping[str, Any], ...] = ({"name": "coarse-mesh", "mesh_fraction": 0.4},)
 #: IPOPT settings of a solve started from a continuation stage's end point: a small initial
 #: barrier parameter, so IPOPT does not push the converged point back to the middle of its
 #: bounds (which would make the second solve as long, and as path-dependent, as the first).
@@ -541,9 +548,10 @@ class AndersonPandy2DSpec:
     effort_regularization, acceleration_regularization : weights of the regularizations.
     ipopt : IPOPT settings (IPOPT's defaults: monotone barrier, exact Hessian).
     mesh_intervals, method : the default transcription.
-    continuation : the stages solved before the problem, each from the previous end point,
-        as the spec fields each changes (:class:`staticdyn.gait.staging.SolveStage`); ``()``:
-        one solve. Default: :data:`AP2001_2D_CONTINUATION`.
+    stages : the stages solved before the problem, each from the previous end point
+        (:class:`staticdyn.gait.staging.SolveStage`), each a mapping of its ``name``, its
+        ``mesh_fraction`` (optional) and the spec fields it changes; ``()``: one solve.
+        Default: :data:`AP2001_2D_STAGES`.
     continued_ipopt : IPOPT settings of the problem's own solve when it follows a stage (over
         ``ipopt``).
     """
@@ -557,8 +565,7 @@ class AndersonPandy2DSpec:
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     mesh_intervals: int = 50
     method: str = "hermite-simpson"
-    continuation: tuple[Mapping[str, Any], ...] = field(
-        default_factory=lambda: AP2001_2D_CONTINUATION)
+    stages: tuple[Mapping[str, Any], ...] = field(default_factory=lambda: AP2001_2D_STAGES)
     continued_ipopt: Mapping[str, Any] = field(default_factory=lambda: dict(CONTINUED_IPOPT))
 
 
@@ -608,7 +615,6 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
         acceleration_regularization_goal,
         ligament_penalty_goal,
     )
-    from staticdyn.gait.staging import SolveStage
     from staticdyn.model.passive import LIGAMENT_PENALTY_WEIGHT, ligament_torques_function
     from staticdyn.ocp.problem import Variable
 
@@ -668,11 +674,18 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
                    f"symmetric half cycle at the reference average speed, {tendon} tendons, "
                    + ("initial joint states of the reference gait"
                       if initial_joint_states == "reference" else "free initial states"))
-    stages = tuple(
-        SolveStage(f"continuation{k + 1}" if len(spec.continuation) > 1 else "continuation",
-                   partial(anderson_pandy_problem, replace(spec, continuation=(), **changes)),
-                   dict(changes))
-        for k, changes in enumerate(spec.continuation))
-    ipopt = {**spec.ipopt, **(spec.continued_ipopt if stages else {})}
-    return GaitProblem(spec.name, problem, layout, description, ipopt,
-                       mesh_intervals=spec.mesh_intervals, method=spec.method, stages=stages)
+    stages = tuple(_solve_stage(spec, stage) for stage in spec.stages)
+    return GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
+                       mesh_intervals=spec.mesh_intervals, method=spec.method, stages=stages,
+                       continued_ipopt_options=dict(spec.continued_ipopt))
+
+
+def _solve_stage(spec: AndersonPandy2DSpec, stage: Mapping[str, Any]):
+    """The :class:`~staticdyn.gait.staging.SolveStage` of one of ``spec.stages``: its name,
+    mesh fraction and the spec fields it changes."""
+    from staticdyn.gait.staging import SolveStage
+
+    changes = {k: v for k, v in stage.items() if k not in ("name", "mesh_fraction")}
+    build = (partial(anderson_pandy_problem, replace(spec, stages=(), **changes)) if changes
+             else None)  # None: the problem itself
+    return SolveStage(stage["name"], build, changes, mesh_fraction=stage.get("mesh_fraction"))

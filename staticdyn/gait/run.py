@@ -152,6 +152,7 @@ def solve_named_problem(name: str, mesh_intervals: int | None = None, *,
     stages = (solution.solver_statistics or {}).get("stages")
     if stages:  # a staged solve (GaitProblem.stages): solve_seconds covers every stage
         strategy.update(stages=stages, final_stage_iterations=solution.iterations,
+                        final_stage_ipopt=dict(gait.continued_ipopt_options),
                         iterations_all_stages=solution.iterations
                         + sum(s["iterations"] for s in stages))
     return NamedSolve(gait, solution, guess_solution, strategy)

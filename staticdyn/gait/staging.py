@@ -21,6 +21,9 @@ if TYPE_CHECKING:
 
 __all__ = ["SolveStage", "solve_in_stages", "stage_record"]
 
+#: The coarsest mesh a stage with a ``mesh_fraction`` is solved on.
+MIN_STAGE_INTERVALS = 5
+
 @dataclass(frozen=True)
 class SolveStage:
     """A preliminary problem solved before a named problem, from the previous end point.
@@ -29,22 +32,36 @@ class SolveStage:
     ----------
     name : the stage's name (its IPOPT log is ``<stem>_<name><suffix>``).
     build : builds the stage's problem (same states, controls and parameters as the final
-        one; built only when the stage is solved).
+        one; built only when the stage is solved); None: the final problem itself (e.g. on a
+        coarser mesh).
     changes : what differs from the final problem, as data (e.g. ``{"effort_regularization":
         1.0}``), recorded in the solution's statistics.
     solve_options : :meth:`GaitProblem.solve` options of the stage (``max_iterations``,
         ``tolerance``, ``ipopt_options``), over the stage problem's own.
+    mesh_fraction : the stage's mesh intervals as a fraction of the final solve's (a coarser
+        mesh: ``round(fraction · n)``, at least :data:`MIN_STAGE_INTERVALS`, uniform); None:
+        the final solve's mesh.
     """
 
     name: str
-    build: Callable[[], GaitProblem] = field(repr=False)
+    build: Callable[[], GaitProblem] | None = field(default=None, repr=False)
     changes: Mapping[str, Any] = field(default_factory=dict)
     solve_options: Mapping[str, Any] = field(default_factory=dict)
+    mesh_fraction: float | None = None
+
+    def mesh(self, final: int | Sequence[float]) -> int | Sequence[float]:
+        """The stage's mesh for a final solve on ``final`` (intervals, or mesh points as
+        fractions)."""
+        if self.mesh_fraction is None:
+            return final
+        intervals = final if isinstance(final, int) else len(final) - 1
+        return max(MIN_STAGE_INTERVALS, round(self.mesh_fraction * intervals))
 
 
 def stage_record(stage: SolveStage, solution: DynamicSolution) -> dict[str, Any]:
     """What ``summary.json`` says of one stage's solve (JSON-ready)."""
-    return {"stage": stage.name, "changes": dict(stage.changes), "status": solution.status,
+    return {"stage": stage.name, "changes": dict(stage.changes),
+            "mesh_intervals": solution.mesh_intervals, "status": solution.status,
             "objective": solution.objective, "iterations": solution.iterations,
             "solve_seconds": solution.solve_seconds, "setup_seconds": solution.setup_seconds,
             "max_constraint_violation": solution.max_constraint_violation}
@@ -58,9 +75,10 @@ def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
     Parameters
     ----------
     gait : the final problem (its own :meth:`~GaitProblem.solve`, without its stages, is the
-        last solve; its ``ipopt_options`` are those of that solve).
+        last solve, with its ``continued_ipopt_options`` over its ``ipopt_options``).
     stages : the stages, in order.
-    mesh_intervals : the mesh of every solve.
+    mesh_intervals : the mesh of the final solve (default: the problem's own) and of each stage
+        without a ``mesh_fraction``; a stage's guess is interpolated onto the next mesh.
     options : :meth:`GaitProblem.solve` options: ``guess`` starts the first stage (default: the
         final problem's guess); the others (``max_iterations``, ``tolerance``,
         ``ipopt_options``, ``blas_threads``, ``node_derivatives``, ``log_file`` ...) apply to
@@ -78,6 +96,7 @@ def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
     log_file = options.get("log_file")
     shared = dict(options)
     records, solve_seconds, setup_seconds = [], 0.0, 0.0
+    final = replace(gait, stages=())
     for stage in stages:
         stage_options = {**shared, **stage.solve_options}
         stage_options["ipopt_options"] = {**(stage.solve_options.get("ipopt_options") or {}),
@@ -85,12 +104,16 @@ def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
         if log_file is not None:
             log = Path(log_file)
             stage_options["log_file"] = log.with_name(f"{log.stem}_{stage.name}{log.suffix}")
-        solution = stage.build().solve(mesh_intervals, guess=guess, **stage_options)
+        stage_gait = stage.build() if stage.build is not None else final
+        solution = stage_gait.solve(stage.mesh(mesh_intervals or stage_gait.mesh_intervals),
+                                    guess=guess, **stage_options)
         records.append(stage_record(stage, solution))
         solve_seconds += solution.solve_seconds
         setup_seconds += solution.setup_seconds
         guess = solution.to_guess()
-    solution = replace(gait, stages=()).solve(mesh_intervals, guess=guess, **options)
+    options["ipopt_options"] = {**gait.continued_ipopt_options,
+                                **(options.get("ipopt_options") or {})}
+    solution = final.solve(mesh_intervals, guess=guess, **options)
     statistics = {**(solution.solver_statistics or {}), "stages": records}
     return replace(solution, solver_statistics=statistics,
                    solve_seconds=solution.solve_seconds + solve_seconds,
