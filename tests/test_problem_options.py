@@ -125,3 +125,36 @@ def test_dynamic_solution_is_read_as_its_summary_says(tracking_directory):
     gait, solution, _ = load_dynamic(tracking_directory, "bhargava2004")
     assert gait.name == "moco-2d-tracking"
     assert solution.success is False and solution.status == "Maximum_Iterations_Exceeded"
+
+
+# ----------------------------------------------------------------------------------------------
+# staged solves (ap2001-2d: coarse mesh first)
+# ----------------------------------------------------------------------------------------------
+def test_ap2001_2d_declares_a_coarse_mesh_stage():
+    gait = build_problem("ap2001-2d")
+    (stage,) = gait.stages
+    assert stage.name == "coarse-mesh" and stage.build is None and not stage.changes
+    assert stage.mesh(50) == 20 and stage.mesh(20) == 8 and stage.mesh(6) == 5
+    assert dict(gait.continued_ipopt_options) == {"mu_init": 1e-4}
+    assert not build_problem("moco-2d-metabolics").stages  # Moco's problems: one solve
+
+
+def test_a_staged_solve_reports_every_stage_and_its_seconds(tmp_path):
+    """summary.json's solver_strategy names each stage; solve_seconds covers them all (a tiny
+    mesh and 2 iterations per solve: only the bookkeeping is tested)."""
+    from staticdyn.gait.run import solve_named_problem, write_solution_directory
+
+    named = solve_named_problem("ap2001-2d", 6, progress=False, max_iterations=2,
+                                guess_solve_options={"max_iterations": 2},
+                                log_file=tmp_path / "ipopt.log")
+    (record,) = named.strategy["stages"]
+    assert record["stage"] == "coarse-mesh" and record["mesh_intervals"] == 5
+    assert record["iterations"] == 2 and named.solution.mesh_intervals == 6
+    assert named.strategy["iterations_all_stages"] == 4
+    assert named.strategy["final_stage_ipopt"] == {"mu_init": 1e-4}
+    assert named.solution.solve_seconds > record["solve_seconds"] > 0
+    assert (tmp_path / "ipopt_coarse-mesh.log").is_file()
+    write_solution_directory(tmp_path / "out", named)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["solver_strategy"]["stages"][0]["stage"] == "coarse-mesh"
+    assert summary["solve_seconds"] == pytest.approx(named.solution.solve_seconds)

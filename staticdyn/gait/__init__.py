@@ -8,6 +8,8 @@
 - ``problems``: the named problems (Moco's 2-D walking examples, ap2001-2d), their options and
   the registry (``REGISTERED``, ``CATALOGUE``) of problems declared in their own modules;
 - ``tracking3d``: subject01's 3-D tracking problem (a frozen spec, ``Tracking3DSpec``);
+- ``staging``: staged solves (a coarse-mesh or continuation stage first, each stage from the
+  previous end point; ``GaitProblem.stages``);
 - ``outputs``: what a solution means mechanically (forces, moments, full cycles);
 - ``run``: a named problem solved and written as ``staticdyn dynamic`` does.
 """
