@@ -112,7 +112,8 @@ CATALOGUE = {
     "moco-2d-predictive": "Moco example2DWalking prediction at 1.2 m/s, effort³ per distance; "
                           "guess: moco-2d-tracking; 50 intervals",
     "ap2001-2d": "Anderson & Pandy 2001 on the planar model: metabolic energy per distance "
-                 "+ ligaments, compliant tendons; guess: moco-2d-tracking; 50 intervals",
+                 "+ ligaments, compliant tendons; guess: moco-2d-tracking; 50 intervals, "
+                 "after a 20-interval stage",
     "subject01-3d-tracking": "subject01 walk1 3-D half cycle (gait2354, 54 DeGroote muscles, "
                              "19 DOF, contact spheres): IK + GRF tracking; 25 intervals",
     "ap2001-3d": "Anderson & Pandy 2001 on subject01's 3-D model: metabolic energy per distance "
