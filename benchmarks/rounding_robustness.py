@@ -16,7 +16,9 @@ Python process (so BLAS thread counts take effect when the library loads). Pertu
 - ``casadi-derivatives``: derivatives by CasADi's own differentiation of the whole NLP instead
   of the assembled per-node derivatives (the same values, another evaluation order).
 
-Every perturbation applies to the guess problem's solve too. The script prints, per problem,
+Every perturbation applies to the guess problem's solve too, and to every stage of a staged
+solve (ap2001-2d's coarse-mesh stage); iterations are the final solve's (all stages' in
+brackets), seconds every stage's. The script prints, per problem,
 objective, iterations, status and seconds of every run, and the spread of the objectives
 (max − min) / min; the acceptance bounds of the reliability issue are checked and printed
 (moco-2d-metabolics: every run ≤ Moco's 1.39272 + 0.1 %; moco-2d-tracking and
@@ -168,8 +170,10 @@ def main(argv=None) -> int:
             if "error" in r:
                 print(f"{problem:20s} {key:20s} error: {r['error']}", flush=True)
             else:
+                staged = r["strategy"].get("iterations_all_stages")
                 print(f"{problem:20s} {key:20s} {r['objective']:.6f} {r['iterations']:5d} it "
-                      f"{r['solve_seconds']:7.1f} s  {r['status']}", flush=True)
+                      + (f"({staged} all stages) " if staged else "")
+                      + f"{r['solve_seconds']:7.1f} s  {r['status']}", flush=True)
         record["problems"][problem] = {"runs": runs, "check": check(problem, runs)}
         c = record["problems"][problem]["check"]
         if c["spread"] is not None:

@@ -134,22 +134,23 @@ def test_ap2001_2d_declares_a_coarse_mesh_stage():
     gait = build_problem("ap2001-2d")
     (stage,) = gait.stages
     assert stage.name == "coarse-mesh" and stage.build is None and not stage.changes
-    assert stage.mesh(50) == 20 and stage.mesh(20) == 8 and stage.mesh(6) == 5
+    assert stage.mesh(50) == 20 and stage.mesh(60) == 24
+    assert stage.mesh(48) is None and stage.mesh(20) is None  # under 20: not solved
     assert dict(gait.continued_ipopt_options) == {"mu_init": 1e-4}
     assert not build_problem("moco-2d-metabolics").stages  # Moco's problems: one solve
 
 
 def test_a_staged_solve_reports_every_stage_and_its_seconds(tmp_path):
-    """summary.json's solver_strategy names each stage; solve_seconds covers them all (a tiny
-    mesh and 2 iterations per solve: only the bookkeeping is tested)."""
+    """summary.json's solver_strategy names each stage; solve_seconds covers them all (2
+    iterations per solve: only the bookkeeping is tested)."""
     from staticdyn.gait.run import solve_named_problem, write_solution_directory
 
-    named = solve_named_problem("ap2001-2d", 6, progress=False, max_iterations=2,
+    named = solve_named_problem("ap2001-2d", 50, progress=False, max_iterations=2,
                                 guess_solve_options={"max_iterations": 2},
                                 log_file=tmp_path / "ipopt.log")
     (record,) = named.strategy["stages"]
-    assert record["stage"] == "coarse-mesh" and record["mesh_intervals"] == 5
-    assert record["iterations"] == 2 and named.solution.mesh_intervals == 6
+    assert record["stage"] == "coarse-mesh" and record["mesh_intervals"] == 20
+    assert record["iterations"] == 2 and named.solution.mesh_intervals == 50
     assert named.strategy["iterations_all_stages"] == 4
     assert named.strategy["final_stage_ipopt"] == {"mu_init": 1e-4}
     assert named.solution.solve_seconds > record["solve_seconds"] > 0
@@ -158,3 +159,12 @@ def test_a_staged_solve_reports_every_stage_and_its_seconds(tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["solver_strategy"]["stages"][0]["stage"] == "coarse-mesh"
     assert summary["solve_seconds"] == pytest.approx(named.solution.solve_seconds)
+
+
+def test_a_mesh_too_coarse_for_the_stage_is_one_solve():
+    """ap2001-2d under 50 intervals (e.g. the paper-claims tests' 20): no stage, one solve."""
+    from staticdyn.gait.run import solve_named_problem
+
+    named = solve_named_problem("ap2001-2d", 6, progress=False, max_iterations=2,
+                                guess_solve_options={"max_iterations": 2})
+    assert "stages" not in named.strategy and named.solution.iterations == 2

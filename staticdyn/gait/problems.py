@@ -528,7 +528,10 @@ def _derivative_controls(layout: GaitLayout) -> tuple[str, ...]:
 #: excitations chatter (single-mesh-point bursts to full excitation; which points burst is a
 #: near-tie among many local optima, decided by the last bits of rounding: 0.58 % spread);
 #: the coarse mesh has few such bursts, and the fine solve from it is short and lands lower.
-AP2001_2D_STAGES: tuple[Mapping[str, Any], ...] = ({"name": "coarse-mesh", "mesh_fraction": 0.4},)
+#: Not under 20 intervals (so only from 50 up): a coarser stage changes the gait (measured: 8
+#: then 20 intervals moved the knee's contact-force peak by 1 BW from the static solution's).
+AP2001_2D_STAGES: tuple[Mapping[str, Any], ...] = (
+    {"name": "coarse-mesh", "mesh_fraction": 0.4, "min_intervals": 20},)
 #: IPOPT settings of a solve started from a continuation stage's end point: a small initial
 #: barrier parameter, so IPOPT does not push the converged point back to the middle of its
 #: bounds (which would make the second solve as long, and as path-dependent, as the first).
@@ -551,7 +554,8 @@ class AndersonPandy2DSpec:
     mesh_intervals, method : the default transcription.
     stages : the stages solved before the problem, each from the previous end point
         (:class:`staticdyn.gait.staging.SolveStage`), each a mapping of its ``name``, its
-        ``mesh_fraction`` (optional) and the spec fields it changes; ``()``: one solve.
+        ``mesh_fraction`` and ``min_intervals`` (optional) and the spec fields it changes;
+        ``()``: one solve.
         Default: :data:`AP2001_2D_STAGES`.
     continued_ipopt : IPOPT settings of the problem's own solve when it follows a stage (over
         ``ipopt``).
@@ -683,10 +687,13 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
 
 def _solve_stage(spec: AndersonPandy2DSpec, stage: Mapping[str, Any]):
     """The :class:`~staticdyn.gait.staging.SolveStage` of one of ``spec.stages``: its name,
-    mesh fraction and the spec fields it changes."""
+    mesh fraction and smallest mesh, and the spec fields it changes."""
     from staticdyn.gait.staging import SolveStage
 
-    changes = {k: v for k, v in stage.items() if k not in ("name", "mesh_fraction")}
+    changes = {k: v for k, v in stage.items()
+               if k not in ("name", "mesh_fraction", "min_intervals")}
     build = (partial(anderson_pandy_problem, replace(spec, stages=(), **changes)) if changes
              else None)  # None: the problem itself
-    return SolveStage(stage["name"], build, changes, mesh_fraction=stage.get("mesh_fraction"))
+    return SolveStage(stage["name"], build, changes, mesh_fraction=stage.get("mesh_fraction"),
+                      **({"min_intervals": stage["min_intervals"]}
+                         if "min_intervals" in stage else {}))

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 
 __all__ = ["SolveStage", "solve_in_stages", "stage_record"]
 
-#: The coarsest mesh a stage with a ``mesh_fraction`` is solved on.
+#: The coarsest mesh a stage with a ``mesh_fraction`` is solved on by default.
 MIN_STAGE_INTERVALS = 5
 
 @dataclass(frozen=True)
@@ -39,8 +39,9 @@ class SolveStage:
     solve_options : :meth:`GaitProblem.solve` options of the stage (``max_iterations``,
         ``tolerance``, ``ipopt_options``), over the stage problem's own.
     mesh_fraction : the stage's mesh intervals as a fraction of the final solve's (a coarser
-        mesh: ``round(fraction · n)``, at least :data:`MIN_STAGE_INTERVALS`, uniform); None:
-        the final solve's mesh.
+        mesh: ``round(fraction · n)``, uniform); None: the final solve's mesh.
+    min_intervals : a stage whose mesh would have fewer intervals is not solved (a mesh too
+        coarse for the motion; the final solve then starts where the stage would have).
     """
 
     name: str
@@ -48,14 +49,16 @@ class SolveStage:
     changes: Mapping[str, Any] = field(default_factory=dict)
     solve_options: Mapping[str, Any] = field(default_factory=dict)
     mesh_fraction: float | None = None
+    min_intervals: int = MIN_STAGE_INTERVALS
 
-    def mesh(self, final: int | Sequence[float]) -> int | Sequence[float]:
+    def mesh(self, final: int | Sequence[float]) -> int | Sequence[float] | None:
         """The stage's mesh for a final solve on ``final`` (intervals, or mesh points as
-        fractions)."""
+        fractions); None when the stage is not solved on that mesh (``min_intervals``)."""
         if self.mesh_fraction is None:
             return final
         intervals = final if isinstance(final, int) else len(final) - 1
-        return max(MIN_STAGE_INTERVALS, round(self.mesh_fraction * intervals))
+        coarse = round(self.mesh_fraction * intervals)
+        return coarse if coarse >= self.min_intervals else None
 
 
 def stage_record(stage: SolveStage, solution: DynamicSolution) -> dict[str, Any]:
@@ -89,15 +92,21 @@ def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
     -------
     DynamicSolution
         The final solve's, with ``solve_seconds`` and ``setup_seconds`` the sums over every
-        solve and ``solver_statistics["stages"]`` a :func:`stage_record` per stage. A stage
-        that fails still hands its last iterate on (its status is recorded).
+        solve and ``solver_statistics["stages"]`` a :func:`stage_record` per stage solved. A
+        stage that fails still hands its last iterate on (its status is recorded). When no
+        stage is solved on this mesh (:attr:`SolveStage.min_intervals`), the one solve of
+        ``gait`` without its stages.
     """
+    final = replace(gait, stages=())
+    solved = [(stage, stage.mesh(mesh_intervals or gait.mesh_intervals)) for stage in stages]
+    solved = [(stage, mesh) for stage, mesh in solved if mesh is not None]
+    if not solved:
+        return final.solve(mesh_intervals, **options)
     guess = options.pop("guess", None) or gait.problem.guess
     log_file = options.get("log_file")
     shared = dict(options)
     records, solve_seconds, setup_seconds = [], 0.0, 0.0
-    final = replace(gait, stages=())
-    for stage in stages:
+    for stage, mesh in solved:
         stage_options = {**shared, **stage.solve_options}
         stage_options["ipopt_options"] = {**(stage.solve_options.get("ipopt_options") or {}),
                                           **(shared.get("ipopt_options") or {})}
@@ -105,8 +114,7 @@ def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
             log = Path(log_file)
             stage_options["log_file"] = log.with_name(f"{log.stem}_{stage.name}{log.suffix}")
         stage_gait = stage.build() if stage.build is not None else final
-        solution = stage_gait.solve(stage.mesh(mesh_intervals or stage_gait.mesh_intervals),
-                                    guess=guess, **stage_options)
+        solution = stage_gait.solve(mesh, guess=guess, **stage_options)
         records.append(stage_record(stage, solution))
         solve_seconds += solution.solve_seconds
         setup_seconds += solution.setup_seconds
