@@ -528,8 +528,9 @@ def _derivative_controls(layout: GaitLayout) -> tuple[str, ...]:
 #: excitations chatter (single-mesh-point bursts to full excitation; which points burst is a
 #: near-tie among many local optima, decided by the last bits of rounding: 0.58 % spread);
 #: the coarse mesh has few such bursts, and the fine solve from it is short and lands lower.
-#: Not under 20 intervals (so only from 50 up): a coarser stage changes the gait (measured: 8
-#: then 20 intervals moved the knee's contact-force peak by 1 BW from the static solution's).
+#: Not under 20 intervals (so only from 50 up): a coarser stage changes the gait (measured on
+#: the paper-claims tests' 20 intervals: an 8-interval stage first put the dynamic knee
+#: contact-force peak 2.05 BW from the static solution's, against 0.22 BW in one solve).
 AP2001_2D_STAGES: tuple[Mapping[str, Any], ...] = (
     {"name": "coarse-mesh", "mesh_fraction": 0.4, "min_intervals": 20},)
 #: IPOPT settings of a solve started from a continuation stage's end point: a small initial

@@ -24,6 +24,7 @@ __all__ = ["SolveStage", "solve_in_stages", "stage_record"]
 #: The coarsest mesh a stage with a ``mesh_fraction`` is solved on by default.
 MIN_STAGE_INTERVALS = 5
 
+
 @dataclass(frozen=True)
 class SolveStage:
     """A preliminary problem solved before a named problem, from the previous end point.
