@@ -347,8 +347,7 @@ FEASIBILITY_TOLERANCE = 1e-4
 
 
 def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
-    """``gait`` solved in two stages (the departure stated in the module doc; the staged solve
-    is :func:`staticdyn.gait.staging.solve_in_stages`):
+    """``gait`` whose :meth:`solve` runs two stages (the departure stated in the module doc):
 
     1. **feasibility**: the same constraints (A&P dynamics, compliant tendons, symmetry, fixed
        initial joint states) with the tracking problem's IK-tracking + effort objective, from
@@ -356,19 +355,46 @@ def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
        joint states (residual 498 N at t0 through the contact spheres), and from so
        infeasible a start IPOPT's barrier pushes every activation to about 0.5 while it
        restores feasibility (measured: 13 → 35 J/(kg m), then stalls);
-       :data:`FEASIBILITY_MAX_ITERATIONS`, :data:`FEASIBILITY_TOLERANCE`;
     2. **predictive**: Eq. 9 from the stage-1 solution, :data:`PREDICTIVE_IPOPT`.
 
     The returned solution is stage 2's, with ``setup_seconds`` and ``solve_seconds`` both
-    stages' sums and the first stage's numbers in ``solver_statistics["stages"]``."""
-    from staticdyn.gait.staging import SolveStage
+    stages' sums and the first stage's numbers in ``solver_statistics["stage1"]``."""
+    from dataclasses import dataclass as _dataclass
 
-    feasibility = SolveStage(
-        "feasibility", lambda: anderson_pandy_3d(replace(spec, stage="feasibility")).gait,
-        {"stage": "feasibility"},
-        {"max_iterations": FEASIBILITY_MAX_ITERATIONS, "tolerance": FEASIBILITY_TOLERANCE})
-    return replace(gait, ipopt_options={**dict(gait.ipopt_options), **PREDICTIVE_IPOPT},
-                   stages=(feasibility,))
+    from staticdyn.gait.problems import GaitProblem
+
+    @_dataclass(frozen=True)
+    class StagedGaitProblem(GaitProblem):
+        def solve(self, mesh_intervals=None, **options: Any):
+            guess = options.pop("guess", None) or self.problem.guess
+            log_file = options.get("log_file")
+            first_options = {k: v for k, v in options.items()
+                             if k not in ("ipopt_options", "max_iterations", "tolerance")}
+            if log_file is not None:
+                from pathlib import Path
+
+                log = Path(log_file)
+                first_options["log_file"] = log.with_name(f"{log.stem}_stage1{log.suffix}")
+            feasibility = anderson_pandy_3d(replace(spec, stage="feasibility"))
+            first = GaitProblem.solve(feasibility.gait, mesh_intervals, guess=guess,
+                                      max_iterations=FEASIBILITY_MAX_ITERATIONS,
+                                      tolerance=FEASIBILITY_TOLERANCE,
+                                      **first_options)
+            solution = GaitProblem.solve(self, mesh_intervals, guess=first.to_guess(),
+                                         **options)
+            statistics = dict(solution.solver_statistics or {})
+            statistics["stage1"] = {"status": first.status, "iterations": first.iterations,
+                                    "solve_seconds": first.solve_seconds,
+                                    "setup_seconds": first.setup_seconds,
+                                    "max_constraint_violation":
+                                        first.max_constraint_violation}
+            return replace(solution, solver_statistics=statistics,
+                           solve_seconds=solution.solve_seconds + first.solve_seconds,
+                           setup_seconds=solution.setup_seconds + first.setup_seconds)
+
+    fields = {f: getattr(gait, f) for f in gait.__dataclass_fields__}
+    fields["ipopt_options"] = {**dict(gait.ipopt_options), **PREDICTIVE_IPOPT}
+    return StagedGaitProblem(**fields)
 
 
 def build_problem(name: str = NAME, *, guess_solution=None, **options: Any):
@@ -463,17 +489,10 @@ def gait_metrics(ap: AndersonPandy3D, solution) -> dict[str, Any]:
         "objective_shares": {k: float(v / objective) for k, v in terms.items()}
         if objective else {},
         "guess_solve_seconds": ap.guess_solve_seconds,
-        "stages": _stages(solution),
+        "stages": {"feasibility": (solution.solver_statistics or {}).get("stage1"),
+                   "predictive": {"iterations": solution.iterations}}
+        if "stage1" in (getattr(solution, "solver_statistics", None) or {}) else None,
     }
-
-
-def _stages(solution) -> dict[str, Any] | None:
-    """The stages of a staged solve by name, the final one as ``predictive`` (None: one solve)."""
-    records = (getattr(solution, "solver_statistics", None) or {}).get("stages")
-    if not records:
-        return None
-    return {**{record["stage"]: record for record in records},
-            "predictive": {"iterations": solution.iterations}}
 
 
 def write_ap_outputs(ap: AndersonPandy3D, solution, directory) -> dict[str, Any]:
