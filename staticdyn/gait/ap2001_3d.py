@@ -31,16 +31,17 @@ spheres, ligament torques on 13 axes):
   activations are free (A&P's a_m(0) controls).
 - **speed** emerges: no speed constraint.
 - **actuators**: none (no residuals or reserves; the pelvis is driven by contact and muscles).
-- **guess**: the ``subject01-3d-tracking`` solution (:data:`staticdyn.gait.problems.
-  GUESS_PROBLEM`), its excitations re-derived for Eq. 2 from its activations
-  (:func:`anderson_pandy_excitations`), tendon forces from the rigid-tendon muscle forces.
-- **solve, a departure** (:func:`staged_gait_problem`): the tracking solution violates the
-  fixed initial joint states (498 N pelvis_tz residual at t0, through the contact spheres), and
-  from there IPOPT's barrier pushed every activation to ≈ 0.5 (13 → 35 J/(kg m), measured with
-  the exact Hessian and with L-BFGS); so a feasibility stage (these constraints, the tracking
-  problem's IK + effort objective) runs first, then Eq. 9 from its solution (monotone barrier,
-  μ₀ = 1e-4, L-BFGS). Measured at 25 intervals (docs/ap2001_3d.md): stage 1 Solve_Succeeded
-  (194 iterations, 342 s); stage 2 Solve_Succeeded (384 iterations, 310 s).
+- **guess**: the ``subject01-3d-tracking`` solution with the same initial joint states fixed
+  (:data:`staticdyn.gait.problems.GUESS_PROBLEM`, ``GUESS_OPTIONS``), its excitations
+  re-derived for Eq. 2 from its activations (:func:`anderson_pandy_excitations`), tendon forces
+  from the rigid-tendon muscle forces.
+- **solve, a departure** (:func:`staged_gait_problem`): a feasibility stage (these
+  constraints, the tracking problem's IK + effort objective) first, from the guess: the
+  tracking solution is not consistent with A&P Eq. 2's activation dynamics and compliant
+  tendons, and from an infeasible start IPOPT's barrier pushed every activation to ≈ 0.5 (13 →
+  35 J/(kg m), measured with the exact Hessian and with L-BFGS); then Eq. 9 from its solution
+  (monotone barrier, μ₀ = 1e-4, L-BFGS, IPOPT's acceptable termination on L-BFGS's flat tail:
+  :data:`PREDICTIVE_IPOPT`). Measured iterations and times: docs/ap2001_3d.md.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ from typing import Any
 
 import casadi
 import numpy as np
+import pandas as pd
 
 from staticdyn.gait.elements import (
     GaitLayout,
@@ -74,6 +76,7 @@ from staticdyn.gait.tracking3d import (
     prepared_model,
     tracking_guess,
     tracking_reference,
+    with_initial_joint_states,
     write_outputs,
 )
 from staticdyn.ocp.problem import (
@@ -244,19 +247,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
     states, controls, layout = gait_variables(model, _coordinate_bounds(model, reference, mirror),
                                               tendon=spec.tendon, skeletal_dynamics="implicit")
     t0, t1 = reference.window
-    q0, qd0, _ = reference.at(np.array([t0]))
-    fixed = []
     if spec.initial_joint_states == "reference":
-        fixed = [c.name for c in model.coordinates
-                 if not c.name.startswith("pelvis_") or c.name in spec.fixed_pelvis]
-        for k, variable in enumerate(states):
-            parts = variable.name.split("/")
-            if variable.name.startswith("/jointset/") and parts[-2] in model.coordinate_names:
-                coordinate, kind = parts[-2], parts[-1]
-                j = model.coordinate_index(coordinate)
-                if coordinate in fixed or (coordinate == "pelvis_tx" and kind == "value"):
-                    value = float((q0 if kind == "value" else qd0)[0, j])
-                    states[k] = replace(variable, initial_lower=value, initial_upper=value)
+        states = with_initial_joint_states(states, model, reference, spec.fixed_pelvis)
     passive, ligament_axes = passive_torques_function(model)
     symmetry = half_cycle_symmetry(
         layout, states, controls,
@@ -288,7 +280,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
                                activations=np.full((101, model.n_muscles), 0.1))
     guess = complete_ap_guess(layout, guess)
     problem = OptimalControlProblem(
-        name=spec.name, states=states, controls=controls, parameters=[parameter],
+        name=spec.name if spec.stage == "predictive" else f"{spec.name} stage 1 (feasibility)",
+        states=states, controls=controls, parameters=[parameter],
         dynamics=gait_dynamics(layout, "anderson_pandy"), path_constraints=path_constraints,
         goals=goals, endpoint_constraints=(symmetry, definition), initial_time=t0,
         final_time=t1, guess=guess, derivative_controls=_derivative_controls(layout))
@@ -302,7 +295,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
                    + ", no residual actuators")
     gait = GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
-                       guess_completion=lambda given: complete_ap_guess(layout, given))
+                       guess_completion=lambda given: complete_ap_guess(layout, given),
+                       expected_iterations=EXPECTED_ITERATIONS[spec.stage])
     tracking = Tracking3D(gait, base, reference, mirror, 0.0)
     seconds = None if guess_solution is None else float(guess_solution.solve_seconds)
     built = AndersonPandy3D(gait, spec, tracking, seconds)
@@ -338,7 +332,20 @@ def complete_ap_guess(layout: GaitLayout, guess: Guess) -> Guess:
 #: iterations, 622 s, 2.1 s/iteration, violation 8.5e-3).
 PREDICTIVE_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-4,
                     "hessian_approximation": "limited-memory",
-                    "limited_memory_aug_solver": "extended"}
+                    "limited_memory_aug_solver": "extended",
+                    **{f"acceptable_{k}": v for k, v in (
+                        ("tol", 0.1), ("obj_change_tol", 1e-5), ("constr_viol_tol", 1e-4),
+                        ("iter", 10))}}
+# L-BFGS's tail: the objective settles to 6 digits long before the dual infeasibility reaches
+# tol (measured at 5 intervals: 9.6621 from iteration ~180 to 600+, dual infeasibility
+# 6e-3 to 1, docs/ap2001_3d.md). So the stage also stops, as Solved_To_Acceptable_Level (said
+# so in the summary and on the CLI's last line), after 10 consecutive iterations that are
+# feasible (violation ≤ 1e-4, the acceptance's bound), change the objective by ≤ 1e-5
+# relative and have a scaled NLP error ≤ 0.1 (complementarity: IPOPT's acceptable 1e-2; the
+# monotone barrier stays at μ₀ = 1e-4 under L-BFGS).
+#: Iterations each stage typically takes at 25 intervals (docs/ap2001_3d.md): the progress
+#: display's estimate of the time left.
+EXPECTED_ITERATIONS = {"feasibility": 195, "predictive": 470}
 #: Iteration limit of the feasibility stage.
 FEASIBILITY_MAX_ITERATIONS = 300
 #: IPOPT's optimality tolerance (tol, dual_inf_tol) of the feasibility stage (its constraint
@@ -387,7 +394,10 @@ def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
                                     "solve_seconds": first.solve_seconds,
                                     "setup_seconds": first.setup_seconds,
                                     "max_constraint_violation":
-                                        first.max_constraint_violation}
+                                        first.max_constraint_violation,
+                                    # CasADi's wall times of the stage (function evaluations)
+                                    **{k: v for k, v in (first.solver_statistics or {}).items()
+                                       if k.startswith("t_wall_")}}
             return replace(solution, solver_statistics=statistics,
                            solve_seconds=solution.solve_seconds + first.solve_seconds,
                            setup_seconds=solution.setup_seconds + first.setup_seconds)
@@ -409,6 +419,80 @@ def build_problem(name: str = NAME, *, guess_solution=None, **options: Any):
 # ----------------------------------------------------------------------------------------------
 # metrics and outputs
 # ----------------------------------------------------------------------------------------------
+#: The right leg's joint angles compared with subject01's in the report (A&P Fig. 3 compares
+#: the sagittal ones with experiment).
+RIGHT_LEG_ANGLES = ("hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r",
+                    "ankle_angle_r")
+
+
+def context_of(gait, spec: AndersonPandy3DSpec | None = None) -> AndersonPandy3D:
+    """The :class:`AndersonPandy3D` of an already built ``ap2001-3d`` GaitProblem (e.g. one
+    rebuilt to read a solution directory): its spec's reference (subject01's overground IK
+    and force plates) and the model's mirror, without building the problem again."""
+    spec = spec or AndersonPandy3DSpec()
+    base = spec.tracking_spec()
+    model = gait.layout.model
+    reference = tracking_reference(base, model)
+    return AndersonPandy3D(gait, spec, Tracking3D(gait, base, reference, model_mirror(model),
+                                                   0.0))
+
+
+def agreement(ours: np.ndarray, theirs: np.ndarray) -> dict[str, float]:
+    """Pearson correlation and RMS difference of two equally sampled curves (their units)."""
+    ours, theirs = np.asarray(ours, dtype=float), np.asarray(theirs, dtype=float)
+    return {"correlation": float(np.corrcoef(ours, theirs)[0, 1]),
+            "rms": float(np.sqrt(np.mean((ours - theirs)**2)))}
+
+
+def _percent_index(time: np.ndarray, start: float, duration: float) -> pd.Index:
+    return pd.Index(100.0 * (np.asarray(time, dtype=float) - start) / (2.0 * duration),
+                    name="percent_gait_cycle")
+
+
+def right_leg_angle_cycle(ap: AndersonPandy3D, solution, names: tuple[str, ...] =
+                          RIGHT_LEG_ANGLES) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The right leg's joint angles (degrees) over the full cycle, predicted and subject01
+    walk1's (filtered overground IK), both at the solution's nodes: the half cycle, then its
+    mirror (:func:`~staticdyn.gait.tracking3d.mirrored_cycle`: the left leg's over the same
+    half). Index: percent gait cycle (0 = right heel strike)."""
+    from staticdyn.gait.tracking3d import mirrored_cycle
+
+    model = ap.layout.model
+    predicted = coordinate_table(ap.layout, solution)
+    time = predicted.index.to_numpy(dtype=float)
+    q, _, _ = ap.tracking.reference.at(time)
+    measured = pd.DataFrame(q, columns=list(model.coordinate_names), index=predicted.index)
+    out = []
+    for table in (predicted, measured):
+        cycle = mirrored_cycle(table, ap.tracking.mirror)[list(names)]
+        cycle = np.rad2deg(cycle)
+        cycle.index = _percent_index(cycle.index.to_numpy(), time[0], time[-1] - time[0])
+        out.append(cycle)
+    return out[0], out[1]
+
+
+def foot_force_cycle(ap: AndersonPandy3D, solution) -> pd.DataFrame:
+    """The right foot's ground reaction (N, ground frame) over the full cycle, predicted and
+    subject01 walk1's force plate, at the solution's nodes: the right foot over the half cycle,
+    then the left foot over it (symmetry). Columns ``vertical_predicted``,
+    ``fore_aft_predicted``, ``vertical_subject01``, ``fore_aft_subject01``; index percent gait
+    cycle."""
+    feet = foot_loads(ap.tracking, solution)
+    loads = ap.tracking.reference.loads
+    time = feet["right"].index.to_numpy(dtype=float)
+    columns = {}
+    for axis, label in (("fy", "vertical"), ("fx", "fore_aft")):
+        k = "xyz".index(axis[1])
+        right, left = feet["right"][axis].to_numpy(), feet["left"][axis].to_numpy()
+        columns[f"{label}_predicted"] = np.concatenate([right, left[1:]])
+        plates = [np.interp(time, loads.time, loads.force(group)[:, k])
+                  for group in ("right", "left")]
+        columns[f"{label}_subject01"] = np.concatenate([plates[0], plates[1][1:]])
+    duration = time[-1] - time[0]
+    cycle_time = np.concatenate([time, time[1:] + duration])
+    return pd.DataFrame(columns, index=_percent_index(cycle_time, time[0], duration))
+
+
 def _fraction_above(time: np.ndarray, values: np.ndarray, threshold: float) -> float:
     """Share of [time[0], time[-1]] where the (linearly interpolated) values exceed threshold."""
     fine = np.linspace(time[0], time[-1], 20001)
@@ -434,10 +518,9 @@ def gait_metrics(ap: AndersonPandy3D, solution) -> dict[str, Any]:
     regularization = {k: v for k, v in terms.items() if k in ("control_effort", "accelerations")}
     objective = float(solution.objective)
     # ground reactions: the full cycle's right foot = right over the half, then left (mirror)
-    feet = foot_loads(ap.tracking, solution)
-    right, left = feet["right"]["fy"].to_numpy(), feet["left"]["fy"].to_numpy()
-    cycle_time = np.concatenate([time - time[0], time[1:] - time[0] + duration])
-    cycle_fy = np.concatenate([right, left[1:]])
+    forces = foot_force_cycle(ap, solution)
+    cycle_time = forces.index.to_numpy() / 100.0 * 2.0 * duration
+    cycle_fy = forces["vertical_predicted"].to_numpy()
     stance = _fraction_above(cycle_time, cycle_fy, 20.0)
     loaded = cycle_fy > 20.0
     peaks: dict[str, Any] = {}
@@ -458,15 +541,11 @@ def gait_metrics(ap: AndersonPandy3D, solution) -> dict[str, Any]:
             and peaks["midstance_minimum_bw"] < min(peaks["first_peak_bw"],
                                                     peaks["second_peak_bw"]))
     # sagittal angles vs subject01 over the full cycle (right over the half, then left)
-    reference_q, _, _ = ap.tracking.reference.at(time)
+    predicted, measured = right_leg_angle_cycle(ap, solution, SAGITTAL)
     sagittal = {}
     for name in SAGITTAL:
-        partner = name[:-2] + "_l"
-        j, k = model.coordinate_index(name), model.coordinate_index(partner)
-        ours = np.rad2deg(np.concatenate([q[:, j], q[1:, k]]))
-        theirs = np.rad2deg(np.concatenate([reference_q[:, j], reference_q[1:, k]]))
-        sagittal[name] = {"correlation": float(np.corrcoef(ours, theirs)[0, 1]),
-                          "rms_degrees": float(np.sqrt(np.mean((ours - theirs)**2)))}
+        fit = agreement(predicted[name].to_numpy(), measured[name].to_numpy())
+        sagittal[name] = {"correlation": fit["correlation"], "rms_degrees": fit["rms"]}
     passive, axes = passive_torques_function(model)
     speeds = solution.states[[n for n in layout.state_names[model.n_coordinates:
                                                               2 * model.n_coordinates]]]

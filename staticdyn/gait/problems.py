@@ -71,6 +71,12 @@ PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive",
 #: (:func:`solve_named_problem`; the CLI and the report solve it first).
 GUESS_PROBLEM = {"moco-2d-predictive": "moco-2d-tracking", "ap2001-2d": "moco-2d-tracking",
                  "ap2001-3d": "subject01-3d-tracking"}
+#: Options of the guess problem's solve, per problem (:func:`build_problem` options):
+#: ap2001-3d's guess tracks subject01 with the same initial joint states fixed as ap2001-3d
+#: itself, so its solution starts the feasibility stage with no initial-state violation
+#: (measured at 5 intervals: the feasibility stage 90 iterations instead of 221;
+#: docs/ap2001_3d.md).
+GUESS_OPTIONS: dict[str, dict[str, str]] = {"ap2001-3d": {"initial_joint_states": "reference"}}
 
 #: Skeletal dynamics each problem is built with by default (``build_problem``).
 #: moco-2d-metabolics is multimodal (optima that differ in co-contraction, 0.7 % apart in the
@@ -98,7 +104,8 @@ PROBLEM_OPTIONS: dict[str, dict[str, tuple[str, ...]]] = {
                                  "anderson1999"),
                   "tendon": ("compliant", "rigid"), "skeletal_dynamics": ("implicit",),
                   "initial_joint_states": ("reference", "free")},
-    "subject01-3d-tracking": {},  # its spec (staticdyn.gait.tracking3d) holds every choice
+    # its spec (staticdyn.gait.tracking3d) holds every other choice
+    "subject01-3d-tracking": {"initial_joint_states": ("free", "reference")},
     "ap2001-3d": {},  # its spec (staticdyn.gait.ap2001_3d) holds every choice
 }
 
@@ -216,6 +223,9 @@ class GaitProblem:
     #: completes a guess read from a file for this problem (:func:`complete_guess`); None: the
     #: generic completion (tendon forces, displacement parameter).
     guess_completion: Callable[[Guess], Guess] | None = field(default=None, repr=False)
+    #: IPOPT iterations a solve of this problem is expected to take (measured at its default
+    #: mesh): the progress display's estimate of the time left; None: no estimate.
+    expected_iterations: int | None = None
     #: preliminary problems solved first, each from the previous end point
     #: (:class:`staticdyn.gait.staging.SolveStage`); empty: one solve.
     stages: tuple[Any, ...] = field(default=(), repr=False)
@@ -237,6 +247,7 @@ class GaitProblem:
 
         ipopt = {**self.ipopt_options, **(options.pop("ipopt_options", None) or {})}
         options.setdefault("method", self.method)
+        options.setdefault("expected_iterations", self.expected_iterations)
         return solve(self.problem, mesh_intervals or self.mesh_intervals, ipopt_options=ipopt,
                      **options)
 
@@ -350,6 +361,7 @@ def build_problem(name: str, *, guess_solution=None,
 
         module, function = REGISTERED[name].split(":")
         given = {"guess_solution": guess_solution} if guess_solution is not None else {}
+        given.update({k: v for k, v in options.items() if v is not None})  # spec fields
         return replace(getattr(importlib.import_module(module), function)(name, **given),
                        options=options)
     spec = SPECS[name]
@@ -570,6 +582,10 @@ class AndersonPandy2DSpec:
     acceleration_regularization: float = 1e-5
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     mesh_intervals: int = 50
+    #: typical IPOPT iterations at the default mesh (docs/robust_optima.md): the progress
+    #: display's estimate of the time left; 367-512 measured on the 20-interval stage (the
+    #: final solve from it, 71-119, has none: solve_in_stages)
+    expected_iterations: int | None = 450
     method: str = "hermite-simpson"
     stages: tuple[Mapping[str, Any], ...] = field(default_factory=lambda: AP2001_2D_STAGES)
     continued_ipopt: Mapping[str, Any] = field(default_factory=lambda: dict(CONTINUED_IPOPT))
@@ -682,7 +698,8 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
                       if initial_joint_states == "reference" else "free initial states"))
     stages = tuple(_solve_stage(spec, stage) for stage in spec.stages)
     return GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
-                       mesh_intervals=spec.mesh_intervals, method=spec.method, stages=stages,
+                       mesh_intervals=spec.mesh_intervals, method=spec.method,
+                       expected_iterations=spec.expected_iterations, stages=stages,
                        continued_ipopt_options=dict(spec.continued_ipopt))
 
 

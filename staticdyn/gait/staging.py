@@ -122,6 +122,8 @@ def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
         guess = solution.to_guess()
     options["ipopt_options"] = {**gait.continued_ipopt_options,
                                 **(options.get("ipopt_options") or {})}
+    # the problem's expected iterations are a solve's from its own guess, not a continuation's
+    options.setdefault("expected_iterations", None)
     solution = final.solve(mesh_intervals, guess=guess, **options)
     statistics = {**(solution.solver_statistics or {}), "stages": records}
     return replace(solution, solver_statistics=statistics,
