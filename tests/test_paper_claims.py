@@ -37,7 +37,8 @@ def test_static_solutions_meet_the_dynamic_muscle_moments(comparison):
 
 def test_static_and_dynamic_muscle_forces_are_close(comparison):
     table = comparison.muscle_table
-    # measured mean RMS/F0: 0.053 (ideal), 0.044 (FLV); full: 0.057, 0.048; A&P: "remarkably
+    # measured mean RMS/F0: 0.053 (ideal), 0.044 (FLV); full: 0.057, 0.048 (solved coarse to
+    # fine, 2026-12-20: 0.057, 0.049); A&P: "remarkably
     # similar"
     assert table["rms_over_f0_ideal"].mean() < 0.10
     assert table["rms_over_f0_flv"].mean() < 0.10
@@ -57,7 +58,8 @@ def test_muscle_physiology_matters_less_than_static_vs_dynamic(comparison):
 def test_contact_force_peaks_of_static_and_dynamic_agree(comparison):
     peaks = comparison.summary["contact_peak_bw"]
     # measured |static − dynamic| peak (ideal / FLV): hip 0.30 / 0.26, knee 0.22 / 0.79, ankle
-    # 0.17 / 0.17 BW; full: hip 0.27 / 0.23, knee 0.37 / 0.81, ankle 0.18 / 0.17 BW. Static
+    # 0.17 / 0.17 BW; full: hip 0.27 / 0.23, knee 0.37 / 0.81, ankle 0.18 / 0.17 BW (solved
+    # coarse to fine, 2026-12-20: hip 0.30 / 0.27, knee 0.54 / 0.63, ankle 0.18 / 0.18). Static
     # above dynamic at the knee, as A&P found (≈ 0.5 BW).
     for joint in ("hip", "knee", "ankle"):
         for label in ("ideal", "flv"):
@@ -70,6 +72,7 @@ def test_dynamic_optimization_costs_far_more_than_static(comparison):
     timing = comparison.timing_table["solve_seconds"]
     # A&P: >= 1000x. Measured: 26 900x against the ideal static solution, 456x against the FLV
     # solution with tendon compliance (QP iterated with the fiber equilibrium, 0.12 s for 172
-    # frames; dynamic 54 s); full: 95 000x and 1380x (dynamic 156 s).
+    # frames; dynamic 54 s); full: 95 000x and 1380x (dynamic 156 s; solved coarse to fine,
+    # 2026-12-20: 42 000x and 595x, dynamic 125 s with the tracking guess, load 2-3).
     assert timing["dynamic"] / timing["ideal"] > 100
     assert comparison.summary["cost_ratio"] > 100
