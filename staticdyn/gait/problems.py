@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -118,7 +119,8 @@ CATALOGUE = {
     "moco-2d-predictive": "Moco example2DWalking prediction at 1.2 m/s, effort³ per distance; "
                           "guess: moco-2d-tracking; 50 intervals",
     "ap2001-2d": "Anderson & Pandy 2001 on the planar model: metabolic energy per distance "
-                 "+ ligaments, compliant tendons; guess: moco-2d-tracking; 50 intervals",
+                 "+ ligaments, compliant tendons; guess: moco-2d-tracking; 50 intervals, "
+                 "after a 20-interval stage",
     "subject01-3d-tracking": "subject01 walk1 3-D half cycle (gait2354, 54 DeGroote muscles, "
                              "19 DOF, contact spheres): IK + GRF tracking; 25 intervals",
     "ap2001-3d": "Anderson & Pandy 2001 on subject01's 3-D model: metabolic energy per distance "
@@ -224,12 +226,24 @@ class GaitProblem:
     #: IPOPT iterations a solve of this problem is expected to take (measured at its default
     #: mesh): the progress display's estimate of the time left; None: no estimate.
     expected_iterations: int | None = None
+    #: preliminary problems solved first, each from the previous end point
+    #: (:class:`staticdyn.gait.staging.SolveStage`); empty: one solve.
+    stages: tuple[Any, ...] = field(default=(), repr=False)
+    #: IPOPT settings of the problem's own solve when it follows its stages (over
+    #: ``ipopt_options``; e.g. a small initial barrier parameter).
+    continued_ipopt_options: Mapping[str, Any] = field(default_factory=dict)
 
     def solve(self, mesh_intervals: int | Sequence[float] | None = None, **options: Any):
         """:func:`staticdyn.ocp.solve` of the problem with its IPOPT settings
         (``ipopt_options`` given here override them), on its default mesh and method unless
-        given."""
+        given; after its :attr:`stages` where it has any
+        (:func:`staticdyn.gait.staging.solve_in_stages`: the seconds are every solve's)."""
         from staticdyn.ocp.solve import solve
+
+        if self.stages:
+            from staticdyn.gait.staging import solve_in_stages
+
+            return solve_in_stages(self, self.stages, mesh_intervals, **options)
 
         ipopt = {**self.ipopt_options, **(options.pop("ipopt_options", None) or {})}
         options.setdefault("method", self.method)
@@ -521,6 +535,22 @@ def _derivative_controls(layout: GaitLayout) -> tuple[str, ...]:
                  if c.endswith("/acceleration") or "/implicitderiv_" in c)
 
 
+#: ap2001-2d is solved coarse to fine (docs/robust_optima.md): first on 0.4 of the mesh
+#: (20 of 50 intervals), then on the full mesh from that solution. On the full mesh alone the
+#: excitations chatter (single-mesh-point bursts to full excitation; which points burst is a
+#: near-tie among many local optima, decided by the last bits of rounding: 0.58 % spread);
+#: the coarse mesh has few such bursts, and the fine solve from it is short and lands lower.
+#: Not under 20 intervals (so only from 50 up): a coarser stage changes the gait (measured on
+#: the paper-claims tests' 20 intervals: an 8-interval stage first put the dynamic knee
+#: contact-force peak 2.05 BW from the static solution's, against 0.22 BW in one solve).
+AP2001_2D_STAGES: tuple[Mapping[str, Any], ...] = (
+    {"name": "coarse-mesh", "mesh_fraction": 0.4, "min_intervals": 20},)
+#: IPOPT settings of a solve started from a continuation stage's end point: a small initial
+#: barrier parameter, so IPOPT does not push the converged point back to the middle of its
+#: bounds (which would make the second solve as long, and as path-dependent, as the first).
+CONTINUED_IPOPT = {"mu_init": 1e-4}
+
+
 @dataclass(frozen=True)
 class AndersonPandy2DSpec:
     """Anderson & Pandy (2001)'s dynamic problem on the planar model, as data (built by
@@ -535,6 +565,13 @@ class AndersonPandy2DSpec:
     effort_regularization, acceleration_regularization : weights of the regularizations.
     ipopt : IPOPT settings (IPOPT's defaults: monotone barrier, exact Hessian).
     mesh_intervals, method : the default transcription.
+    stages : the stages solved before the problem, each from the previous end point
+        (:class:`staticdyn.gait.staging.SolveStage`), each a mapping of its ``name``, its
+        ``mesh_fraction`` and ``min_intervals`` (optional) and the spec fields it changes;
+        ``()``: one solve.
+        Default: :data:`AP2001_2D_STAGES`.
+    continued_ipopt : IPOPT settings of the problem's own solve when it follows a stage (over
+        ``ipopt``).
     """
 
     name: str = "ap2001-2d"
@@ -546,9 +583,12 @@ class AndersonPandy2DSpec:
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     mesh_intervals: int = 50
     #: typical IPOPT iterations at the default mesh (docs/robust_optima.md): the progress
-    #: display's estimate of the time left
+    #: display's estimate of the time left; 367-512 measured on the 20-interval stage (the
+    #: final solve from it, 71-119, has none: solve_in_stages)
     expected_iterations: int | None = 450
     method: str = "hermite-simpson"
+    stages: tuple[Mapping[str, Any], ...] = field(default_factory=lambda: AP2001_2D_STAGES)
+    continued_ipopt: Mapping[str, Any] = field(default_factory=lambda: dict(CONTINUED_IPOPT))
 
 
 #: The named problems declared as specs here (the others: :data:`REGISTERED`).
@@ -656,6 +696,22 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
                    f"symmetric half cycle at the reference average speed, {tendon} tendons, "
                    + ("initial joint states of the reference gait"
                       if initial_joint_states == "reference" else "free initial states"))
+    stages = tuple(_solve_stage(spec, stage) for stage in spec.stages)
     return GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
-                       expected_iterations=spec.expected_iterations)
+                       expected_iterations=spec.expected_iterations, stages=stages,
+                       continued_ipopt_options=dict(spec.continued_ipopt))
+
+
+def _solve_stage(spec: AndersonPandy2DSpec, stage: Mapping[str, Any]):
+    """The :class:`~staticdyn.gait.staging.SolveStage` of one of ``spec.stages``: its name,
+    mesh fraction and smallest mesh, and the spec fields it changes."""
+    from staticdyn.gait.staging import SolveStage
+
+    changes = {k: v for k, v in stage.items()
+               if k not in ("name", "mesh_fraction", "min_intervals")}
+    build = (partial(anderson_pandy_problem, replace(spec, stages=(), **changes)) if changes
+             else None)  # None: the problem itself
+    return SolveStage(stage["name"], build, changes, mesh_fraction=stage.get("mesh_fraction"),
+                      **({"min_intervals": stage["min_intervals"]}
+                         if "min_intervals" in stage else {}))
