@@ -247,3 +247,36 @@ def test_static_exponent_3_chooses_a_backend_that_solves_it(trial_files, tmp_pat
     assert summary["exponent"] == 3.0 and summary["success"] is True
     assert summary["backend"] == "cvxpy" and summary["backend_requested"] == "auto"
     assert "(cvxpy)" in result.stdout
+
+
+def test_report_refuses_an_option_the_3d_problem_does_not_take(tmp_path):
+    # the default comparison is 3-D (ap2001-3d), whose metabolic model is fixed by its spec:
+    # refused in one line before any solve, nothing written
+    out = tmp_path / "report"
+    result = run("report", "--metabolics", "bhargava2004", "--out", str(out))
+    _assert_clean_failure(result, "ap2001-3d takes no metabolic model option")
+    assert not out.exists()
+
+
+def test_report_refuses_a_solution_of_another_model(tmp_path):
+    # a solution directory is read on its own model; an explicit --model that disagrees fails
+    directory = tmp_path / "dyn"
+    directory.mkdir()
+    (directory / "summary.json").write_text(json.dumps(
+        {"problem": "moco-2d-tracking", "success": True, "tendon": "rigid",
+         "skeletal_dynamics": "implicit"}))
+    from staticdyn.gait.problems import build_problem
+    from staticdyn.io.storage import write_storage
+
+    gait = build_problem("moco-2d-tracking")
+    guess = gait.problem.guess
+    import pandas as pd
+
+    table = pd.concat([pd.DataFrame({"time": guess.time}),
+                       pd.DataFrame(guess.states, columns=list(guess.state_names)),
+                       pd.DataFrame(guess.controls, columns=list(guess.control_names))], axis=1)
+    write_storage(table, directory / "solution.sto", in_degrees=False, name="x")
+    result = run("report", "--model", "subject01_gait2354_3d_gait", "--dynamic-solution",
+                 str(directory), "--out", str(tmp_path / "report"))
+    _assert_clean_failure(result, "not on --model subject01_gait2354_3d_gait")
+    assert not (tmp_path / "report").exists()
