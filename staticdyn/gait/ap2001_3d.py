@@ -343,9 +343,9 @@ PREDICTIVE_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-4,
 # feasible (violation ≤ 1e-4, the acceptance's bound), change the objective by ≤ 1e-5
 # relative and have a scaled NLP error ≤ 0.1 (complementarity: IPOPT's acceptable 1e-2; the
 # monotone barrier stays at μ₀ = 1e-4 under L-BFGS).
-#: Iterations each stage typically takes at 25 intervals (docs/ap2001_3d.md): the progress
-#: display's estimate of the time left.
-EXPECTED_ITERATIONS = {"feasibility": 195, "predictive": 470}
+#: Iterations each stage typically takes at 25 intervals (docs/ap2001_3d.md, 2026-12-20): the
+#: progress display's estimate of the time left.
+EXPECTED_ITERATIONS = {"feasibility": 151, "predictive": 930}
 #: Iteration limit of the feasibility stage.
 FEASIBILITY_MAX_ITERATIONS = 300
 #: IPOPT's optimality tolerance (tol, dual_inf_tol) of the feasibility stage (its constraint

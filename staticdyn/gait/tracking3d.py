@@ -125,9 +125,10 @@ class Tracking3DSpec:
     mesh_intervals: int = 25
     method: str = "hermite-simpson"
     ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_strategy": "adaptive"})
-    #: typical IPOPT iterations at the default mesh (docs/subject01_3d.md): the progress
-    #: display's estimate of the time left
-    expected_iterations: int | None = 55
+    #: typical IPOPT iterations at the default mesh (docs/subject01_3d.md, docs/ap2001_3d.md):
+    #: the progress display's estimate of the time left; None: 55 with free initial joint
+    #: states, 76 with them fixed
+    expected_iterations: int | None = None
 
 
 PELVIS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty",
@@ -385,7 +386,8 @@ def tracking_problem(spec: Tracking3DSpec | None = None, *, guess: bool | Guess 
                    + ("residuals" if spec.pelvis_residuals > 0 else "unactuated"))
     gait = GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
-                       expected_iterations=spec.expected_iterations)
+                       expected_iterations=spec.expected_iterations or (
+                           55 if spec.initial_joint_states == "free" else 76))
     tracking = Tracking3D(gait, spec, reference, mirror, speed)
     return tracking.with_outputs()
 
