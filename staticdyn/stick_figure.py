@@ -124,7 +124,9 @@ def stick_figure_strip(model: Model, coordinates: pd.DataFrame, path: str | Path
         for spine in ("top", "right", "bottom"):
             ax.spines[spine].set_visible(False)
     figure.suptitle(title or model.name)
-    axes[-1, 0].set_xlabel("right side red, left side blue; poses evenly spaced in time")
+    sided = any(side for _, _, side in segments(model))
+    axes[-1, 0].set_xlabel(("right side red, left side blue; " if sided else "")
+                           + "poses evenly spaced in time")
     figure.tight_layout()
     path = Path(path)
     with atomic_path(path) as temporary:
