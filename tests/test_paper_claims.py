@@ -12,6 +12,11 @@ from __future__ import annotations
 import os
 
 import pytest
+from paper_claims import (
+    assert_muscle_forces_close,
+    assert_physiology_matters_less,
+    assert_static_meets_dynamic_moments,
+)
 
 from staticdyn.compare.pipeline import run_comparison
 
@@ -31,28 +36,20 @@ def test_dynamic_solution_converged(comparison):
 
 def test_static_solutions_meet_the_dynamic_muscle_moments(comparison):
     # measured: 4e-14 N m (ideal), 5e-14 N m (FLV); full: 4e-14, 4e-14
-    assert comparison.summary["static_ideal"]["max_moment_residual"] <= 1e-6
-    assert comparison.summary["static_flv"]["max_moment_residual"] <= 1e-6
+    assert_static_meets_dynamic_moments(comparison)
 
 
 def test_static_and_dynamic_muscle_forces_are_close(comparison):
-    table = comparison.muscle_table
     # measured mean RMS/F0: 0.053 (ideal), 0.044 (FLV); full: 0.057, 0.048 (solved coarse to
     # fine, 2026-12-20: 0.057, 0.049); A&P: "remarkably
     # similar"
-    assert table["rms_over_f0_ideal"].mean() < 0.10
-    assert table["rms_over_f0_flv"].mean() < 0.10
+    assert_muscle_forces_close(comparison, 0.10)
 
 
 def test_muscle_physiology_matters_less_than_static_vs_dynamic(comparison):
-    from staticdyn.compare.figures import static_rms_between
-
-    between = float(static_rms_between(comparison).mean())  # mean RMS(F_flv − F_ideal)/F0
-    table = comparison.muscle_table
     # A&P: FLV and ideal static solutions differ less than either differs from the dynamic one.
     # measured: 0.019 F0 between them against 0.044 / 0.053; full: 0.018 against 0.048 / 0.057
-    assert between < table["rms_over_f0_ideal"].mean()
-    assert between < table["rms_over_f0_flv"].mean()
+    assert_physiology_matters_less(comparison)
 
 
 def test_contact_force_peaks_of_static_and_dynamic_agree(comparison):

@@ -15,6 +15,11 @@ import os
 
 import numpy as np
 import pytest
+from paper_claims import (
+    assert_muscle_forces_close,
+    assert_physiology_matters_less,
+    assert_static_meets_dynamic_moments,
+)
 
 from staticdyn.compare.pipeline import run_comparison
 
@@ -57,27 +62,19 @@ def test_static_solutions_meet_the_dynamic_muscle_moments_on_13_axes(comparison)
     assert len(comparison.summary["static_coordinates"]) == 13
     assert not any(c.startswith("pelvis") for c in comparison.summary["static_coordinates"])
     # 5: 4.9e-13 N m (ideal), 2.3e-13 N m (FLV)
-    assert comparison.summary["static_ideal"]["max_moment_residual"] <= 1e-6
-    assert comparison.summary["static_flv"]["max_moment_residual"] <= 1e-6
+    assert_static_meets_dynamic_moments(comparison)
 
 
 def test_static_and_dynamic_muscle_forces_are_close(comparison):
-    table = comparison.muscle_table
     # 5: mean RMS/F0 0.077 (ideal), 0.069 (FLV); the planar model's 0.053 / 0.044 (20
     # intervals); A&P: "remarkably similar"
-    assert table["rms_over_f0_ideal"].mean() < 0.12
-    assert table["rms_over_f0_flv"].mean() < 0.12
+    assert_muscle_forces_close(comparison, 0.12)
 
 
 def test_muscle_physiology_matters_less_than_static_vs_dynamic(comparison):
-    from staticdyn.compare.figures import static_rms_between
-
-    between = float(static_rms_between(comparison).mean())  # mean RMS(F_flv − F_ideal)/F0
-    table = comparison.muscle_table
     # A&P: FLV and ideal static solutions differ less than either differs from the dynamic one.
     # 5: 0.025 F0 between them against 0.069 / 0.077
-    assert between < table["rms_over_f0_ideal"].mean()
-    assert between < table["rms_over_f0_flv"].mean()
+    assert_physiology_matters_less(comparison)
 
 
 def test_contact_force_peaks_of_static_and_dynamic_agree(comparison):
