@@ -51,13 +51,11 @@ def compare_with_subject01(ap, solution) -> MeasuredComparison:
     :func:`~staticdyn.gait.ap2001_3d.context_of`)."""
     from staticdyn.gait.ap2001_3d import agreement, foot_force_cycle, right_leg_angle_cycle
 
-    model = ap.layout.model
-    body_weight = model.total_mass * float(sum(g * g for g in model.gravity) ** 0.5)
     predicted, measured = right_leg_angle_cycle(ap, solution)
     angles = pd.concat({name: pd.DataFrame({"predicted": predicted[name],
                                             "subject01": measured[name]})
                         for name in predicted.columns}, axis=1)
-    forces = foot_force_cycle(ap, solution) / body_weight
+    forces = foot_force_cycle(ap, solution) / ap.layout.model.body_weight
     reactions = pd.concat({name: pd.DataFrame({"predicted": forces[f"{name}_predicted"],
                                                "subject01": forces[f"{name}_subject01"]})
                            for name in GRF_TITLES}, axis=1)

@@ -34,7 +34,6 @@ from staticdyn.inverse_dynamics import Kinematics
 from staticdyn.joint_contact import JOINTS_OF_FIG7, joint_reactions
 from staticdyn.model.contact import contact_forces_function
 from staticdyn.model.multibody import evaluate_frames
-from staticdyn.model.passive import ligament_torques_function
 from staticdyn.static.problem import StaticProblem
 from staticdyn.static.solve import StaticSolution, solve_static_problem
 
@@ -219,18 +218,13 @@ def _problem_for(model_name: str) -> str:
     return COMPARISON_PROBLEMS[model_name]
 
 
-def _passive_torques(model, kinematics: Kinematics) -> np.ndarray:
-    """(n_frames, n_coordinates) N m: the passive joint torques of the model's A&P problem
-    (3-D: :func:`staticdyn.model.preparation.passive_torques_function`, ligaments on 13 axes
-    and damping; planar: the hip, knee and ankle ligaments of ``ap2001-2d``)."""
-    if model.name == "moco_2d_gait":
-        function, _ = ligament_torques_function(model, axes=("hip_flexion", "knee_angle",
-                                                             "ankle_angle"))
-    else:
-        from staticdyn.model.preparation import passive_torques_function
-
-        function, _ = passive_torques_function(model)
-    return evaluate_frames(function, kinematics.q, kinematics.qd)[0]
+def _passive_torques(gait, kinematics: Kinematics) -> np.ndarray:
+    """(n_frames, n_coordinates) N m: the passive joint torques of the problem's skeletal
+    residual (:attr:`GaitProblem.passive_torques`: ligaments, and damping in 3-D; zero for a
+    problem without them)."""
+    if gait.passive_torques is None:
+        return np.zeros_like(kinematics.q)
+    return evaluate_frames(gait.passive_torques, kinematics.q, kinematics.qd)[0]
 
 
 def run_comparison(*, model_name: str | None = None, mesh: int | None = None,
@@ -273,7 +267,9 @@ def run_comparison(*, model_name: str | None = None, mesh: int | None = None,
     else:
         model_name = model_name or DEFAULT_MODEL
         problem_name = _problem_for(model_name)
-        if metabolics is not None and problem_name == "ap2001-3d" \
+        from staticdyn.gait.problems import PROBLEM_OPTIONS
+
+        if metabolics is not None and "metabolics" not in PROBLEM_OPTIONS[problem_name] \
                 and metabolics != DEFAULT_METABOLICS[problem_name]:
             raise DataError(f"{problem_name} takes no metabolic model option (its spec fixes "
                             f"{DEFAULT_METABOLICS[problem_name]}); got {metabolics!r}")
@@ -315,7 +311,7 @@ def run_comparison(*, model_name: str | None = None, mesh: int | None = None,
     for k, actuator in enumerate(model.actuators):
         tau_applied[:, model.coordinate_index(actuator.coordinate)] += \
             actuator.optimal_force * control[:, k]
-    tau_applied = tau_applied + _passive_torques(model, kinematics)
+    tau_applied = tau_applied + _passive_torques(gait, kinematics)
     contact = {"dynamic": _contact_bw(model, kinematics, dynamic_forces.to_numpy(),
                                       tau_applied)}
     for label, solution_static in static.items():

@@ -296,7 +296,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
     gait = GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
                        guess_completion=lambda given: complete_ap_guess(layout, given),
-                       expected_iterations=EXPECTED_ITERATIONS[spec.stage])
+                       expected_iterations=EXPECTED_ITERATIONS[spec.stage],
+                       passive_torques=passive)
     tracking = Tracking3D(gait, base, reference, mirror, 0.0)
     seconds = None if guess_solution is None else float(guess_solution.solve_seconds)
     built = AndersonPandy3D(gait, spec, tracking, seconds)

@@ -232,6 +232,10 @@ class GaitProblem:
     #: IPOPT settings of the problem's own solve when it follows its stages (over
     #: ``ipopt_options``; e.g. a small initial barrier parameter).
     continued_ipopt_options: Mapping[str, Any] = field(default_factory=dict)
+    #: the passive joint torques in the problem's skeletal residual (ligaments, damping):
+    #: a casadi.Function (q, q̇) → (torques (n_coordinates,) N m, ...); None: none. The
+    #: comparison's joint reactions apply them as the problem did.
+    passive_torques: Any = field(default=None, repr=False)
 
     def solve(self, mesh_intervals: int | Sequence[float] | None = None, **options: Any):
         """:func:`staticdyn.ocp.solve` of the problem with its IPOPT settings
@@ -700,7 +704,8 @@ def anderson_pandy_problem(spec: AndersonPandy2DSpec | None = None, *, guess_sol
     return GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
                        expected_iterations=spec.expected_iterations, stages=stages,
-                       continued_ipopt_options=dict(spec.continued_ipopt))
+                       continued_ipopt_options=dict(spec.continued_ipopt),
+                       passive_torques=ligaments)
 
 
 def _solve_stage(spec: AndersonPandy2DSpec, stage: Mapping[str, Any]):

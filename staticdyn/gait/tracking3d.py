@@ -222,8 +222,6 @@ def with_initial_joint_states(states: list, model: Model, reference: TrackingRef
     (subject01 at right heel strike: A&P 2001 took their initial state from data), and
     pelvis_tx(t0) fixed (the translation null space); the other pelvis values and speeds
     free unless named in ``fixed_pelvis``."""
-    from dataclasses import replace as _replace
-
     q0, qd0, _ = reference.at(np.array([reference.window[0]]))
     fixed = [c.name for c in model.coordinates
              if not c.name.startswith("pelvis_") or c.name in fixed_pelvis]
@@ -235,7 +233,7 @@ def with_initial_joint_states(states: list, model: Model, reference: TrackingRef
             j = model.coordinate_index(coordinate)
             if coordinate in fixed or (coordinate == "pelvis_tx" and kind == "value"):
                 value = float((q0 if kind == "value" else qd0)[0, j])
-                states[k] = _replace(variable, initial_lower=value, initial_upper=value)
+                states[k] = replace(variable, initial_lower=value, initial_upper=value)
     return states
 
 
@@ -387,7 +385,8 @@ def tracking_problem(spec: Tracking3DSpec | None = None, *, guess: bool | Guess 
     gait = GaitProblem(spec.name, problem, layout, description, dict(spec.ipopt),
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
                        expected_iterations=spec.expected_iterations or (
-                           55 if spec.initial_joint_states == "free" else 76))
+                           55 if spec.initial_joint_states == "free" else 76),
+                       passive_torques=passive)
     tracking = Tracking3D(gait, spec, reference, mirror, speed)
     return tracking.with_outputs()
 
