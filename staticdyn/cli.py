@@ -19,6 +19,20 @@ from staticdyn.atomic import staged_directory
 from staticdyn.errors import StaticdynError
 
 
+def version() -> str:
+    """The installed distribution's version (``importlib.metadata``), else the source tree's
+    ``staticdyn.__version__`` (run from a checkout without installing)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as distribution_version
+
+    try:
+        return distribution_version("staticdyn")
+    except PackageNotFoundError:
+        from staticdyn import __version__
+
+        return __version__
+
+
 def _model(name: str):
     from staticdyn.model.builtin import load_model
 
@@ -161,6 +175,8 @@ def command_dynamic(args: argparse.Namespace) -> int:
         ipopt_options=ipopt_options)
     solution = named.solution
     written = write_solution_directory(out, named)
+    if solution.success and not args.no_figures:
+        _write_figures(out)
     if not solution.success:
         print(f"wrote {out}: {solution.message}")
         print(f"staticdyn dynamic: error: IPOPT did not converge ({solution.status}); the last "
@@ -174,6 +190,45 @@ def command_dynamic(args: argparse.Namespace) -> int:
               f"{solution.max_constraint_violation:.2e}")
         return 0
     print(f"wrote {out}: {solution.message}")
+    return 0
+
+
+def _write_figures(directory: Path) -> None:
+    """The stick-figure strip and the animation beside a solution (``staticdyn animate``)."""
+    from staticdyn.animation import solution_motion, write_motion_figures
+
+    written = write_motion_figures(solution_motion(directory), directory)
+    print(f"wrote {', '.join(str(p) for p in written.values())}", file=sys.stderr)
+
+
+def command_animate(args: argparse.Namespace) -> int:
+    """``staticdyn animate SOURCE``: the stick-figure strip and the GIF animation of a solution
+    directory, or of a ``.mot``/``.sto`` on ``--model`` (:mod:`staticdyn.animation`)."""
+    from staticdyn.animation import file_motion, solution_motion, write_motion_figures
+    from staticdyn.errors import DataError
+
+    if args.frames < 2:
+        raise DataError(f"--frames {args.frames}: an animation needs at least 2 frames")
+    if not args.fps > 0:
+        raise DataError(f"--fps {args.fps}: must be positive")
+    source = Path(args.source)
+    if source.is_dir():
+        if args.grf is not None:
+            raise DataError("--grf is for a motion file; a solution directory carries its own "
+                            "ground reactions")
+        motion = solution_motion(source, args.model)
+        out, prefix = (args.out or source), ""
+    else:
+        if not source.is_file():
+            raise DataError(f"{source}: no such solution directory or motion file")
+        if args.model is None:
+            raise DataError(f"{source}: give --model (the model this motion moves)")
+        motion = file_motion(source, args.model, args.grf)
+        out, prefix = (args.out or source.parent), f"{source.stem}_"
+    written = write_motion_figures(motion, out, frames=args.frames, fps=args.fps,
+                                   prefix=prefix)
+    print(f"wrote {', '.join(str(p) for p in written.values())} ({motion.description}; "
+          f"{args.frames} frames)")
     return 0
 
 
@@ -227,6 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="staticdyn",
         description="Muscle forces and joint contact loads by static and dynamic optimization.")
+    parser.add_argument("--version", action="version", version=f"staticdyn {version()}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     p = commands.add_parser("models", help="list the built-in models")
@@ -307,8 +363,34 @@ def build_parser() -> argparse.ArgumentParser:
                    help="an IPOPT option overriding the problem's settings (repeatable), "
                         "e.g. --ipopt max_cpu_time=600")
     p.add_argument("--quiet", action="store_true", help="no IPOPT progress lines")
+    p.add_argument("--no-figures", action="store_true",
+                   help="no stick-figure strip and animation beside a converged solution "
+                        "(`staticdyn animate DIR` makes them later)")
     p.add_argument("--out", type=Path, default=None, help="output directory")
     p.set_defaults(run=command_dynamic)
+
+    p = commands.add_parser(
+        "animate", help="stick-figure strip and GIF animation of a solution or a motion",
+        description="The motion as a stick figure: a PNG strip and a GIF animation with the "
+                    "ground reaction vectors. A solution directory (staticdyn dynamic, a "
+                    "scenario) gets stick_figure.png and animation.gif, a half gait cycle "
+                    "shown as the full cycle; a .mot/.sto on --model gets "
+                    "<stem>_stick_figure.png and <stem>_animation.gif.")
+    p.add_argument("source", type=Path,
+                   help="a solution directory, or a .mot/.sto of coordinates")
+    p.add_argument("--model", default=None,
+                   help="built-in model name or .osim/.json (needed with a motion file; a "
+                        "solution directory names its own)")
+    p.add_argument("--grf", type=Path, default=None,
+                   help="ground reactions .mot for a motion file (ExternalLoads columns "
+                        "ground_force_v[xyz], ground_force_p[xyz], left with a 1_ prefix); "
+                        "default: from the model's contact spheres, if it has any")
+    p.add_argument("--frames", type=int, default=60, help="images in the GIF")
+    p.add_argument("--fps", type=float, default=15.0, help="images per second when played")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output directory (default: the solution directory or the motion "
+                        "file's folder)")
+    p.set_defaults(run=command_animate)
 
     p = commands.add_parser(
         "report", help="the Anderson & Pandy 2001 static-vs-dynamic comparison, as a report")

@@ -768,6 +768,7 @@ def write_analyze_setup(task: dict, name: str, analysis_xml: str) -> Path:
     actuators = task.get("actuators_xml")
     external = task.get("external_loads_xml")
     replace = "true" if task.get("replace_force_set", False) else "false"
+    equilibrium = "true" if task.get("solve_for_equilibrium", False) else "false"
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         '<OpenSimDocument Version="40000">',
@@ -779,7 +780,7 @@ def write_analyze_setup(task: dict, name: str, analysis_xml: str) -> Path:
         f"  <output_precision>{int(task.get('output_precision', 10))}</output_precision>",
         f"  <initial_time>{start!r}</initial_time>",
         f"  <final_time>{end!r}</final_time>",
-        "  <solve_for_equilibrium_for_auxiliary_states>false"
+        f"  <solve_for_equilibrium_for_auxiliary_states>{equilibrium}"
         "</solve_for_equilibrium_for_auxiliary_states>",
         f'  <AnalysisSet name="Analyses"><objects>{analysis_xml}</objects><groups/></AnalysisSet>',
         '  <ControllerSet name="Controllers"><objects/><groups/></ControllerSet>',

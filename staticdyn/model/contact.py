@@ -40,7 +40,8 @@ from staticdyn.errors import DataError
 from staticdyn.model.model import GROUND, ContactGeometry, Model, SmoothSphereHalfSpaceForce
 from staticdyn.model.multibody import body_fixed_xyz, cached, evaluate_frames, symbolic, vee
 
-__all__ = ["DEFAULT_PARAMETERS", "contact_bodies", "contact_forces", "contact_forces_function"]
+__all__ = ["DEFAULT_PARAMETERS", "contact_bodies", "contact_forces", "contact_forces_function",
+           "contact_spheres"]
 
 SX = casadi.SX
 
@@ -93,16 +94,16 @@ def _frame(model: Model, frame: str) -> tuple[SX, SX]:
     return s.rotation[frame], s.origin[frame]
 
 
-def _force_on_sphere(model: Model, force: SmoothSphereHalfSpaceForce) -> tuple[SX, SX]:
-    """(force on the sphere's body (3,), N; application point (3,), m), both in ground."""
+def _sphere_geometry(model: Model, force: SmoothSphereHalfSpaceForce
+                     ) -> tuple[SX, SX, SX, float, ContactGeometry, ContactGeometry]:
+    """(sphere centre (3,) m, half-space normal n (3,), indentation δ (SX), radius m, sphere,
+    half-space) of one contact force, in ground."""
     where = f"SmoothSphereHalfSpaceForce {force.name!r}"
     sphere = _geometry(model, force.sphere, "ContactSphere", where)
     half_space = _geometry(model, force.half_space, "ContactHalfSpace", where)
     if sphere.radius is None:
         raise DataError(f"{where}: sphere {sphere.name!r} has no radius")
-    p = _parameters(force)
     radius = float(sphere.radius)
-
     sphere_rotation, sphere_origin = _frame(model, sphere.frame)
     centre = sphere_origin + casadi.mtimes(sphere_rotation, SX(np.asarray(sphere.location)))
     half_rotation, half_origin = _frame(model, half_space.frame)
@@ -110,8 +111,14 @@ def _force_on_sphere(model: Model, force: SmoothSphereHalfSpaceForce) -> tuple[S
     normal = casadi.mtimes(half_rotation, SX(frame_rotation[:, 0]))  # x axis of the half-space
     plane_origin = half_origin + casadi.mtimes(half_rotation,
                                                SX(np.asarray(half_space.location)))
-
     indentation = casadi.dot(centre - plane_origin, normal) + radius  # δ along n
+    return centre, normal, indentation, radius, sphere, half_space
+
+
+def _force_on_sphere(model: Model, force: SmoothSphereHalfSpaceForce) -> tuple[SX, SX]:
+    """(force on the sphere's body (3,), N; application point (3,), m), both in ground."""
+    centre, normal, indentation, radius, sphere, half_space = _sphere_geometry(model, force)
+    p = _parameters(force)
     point = centre + radius * normal - 0.5 * indentation * normal  # midway (Sherman 2011)
     velocity = (_station_velocity(model, sphere.frame, point)
                 - _station_velocity(model, half_space.frame, point))
@@ -204,3 +211,46 @@ def contact_forces(model: Model, q: Any, qd: Any) -> dict[str, Any]:
     k = len(bodies)
     return {"force": force.reshape(-1, k, 3), "point": point.reshape(-1, k, 3),
             "names": tuple(f.name for f in model.contact_forces), "bodies": bodies}
+
+
+def contact_spheres(model: Model, q: Any) -> dict[str, Any]:
+    """Where each contact sphere is over frames: the geometry :func:`contact_forces` starts
+    from (the same CasADi expressions).
+
+    Parameters
+    ----------
+    q : (n_frames, n_coordinates) rad or m, in :attr:`Model.coordinate_names` order.
+
+    Returns
+    -------
+    dict with ``centre`` (n_frames, k, 3) m in ground, ``indentation`` (n_frames, k) m (δ: how
+    far the sphere's surface reaches past its half-space's plane; negative when clear of it, so
+    the lowest point of a sphere on the floor is at height −δ), ``radius`` (k,) m, ``names``
+    (k,) force names and ``bodies`` (k,), in :attr:`Model.contact_forces` order.
+    """
+    def build() -> casadi.Function:
+        s = symbolic(model)
+        centres, indentations = [], []
+        for contact in model.contact_forces:
+            centre, _, indentation, *_ = _sphere_geometry(model, contact)
+            centres.append(centre)
+            indentations.append(indentation)
+        return casadi.Function(
+            "contact_spheres", [s.q],
+            [casadi.vertcat(*centres) if centres else SX(0, 1),
+             casadi.vertcat(*indentations) if indentations else SX(0, 1)],
+            ["q"], ["centre", "indentation"])
+
+    function = cached(model, "contact_spheres", build)
+    bodies = contact_bodies(model)
+    radius = np.array([_geometry(model, f.sphere, "ContactSphere", f.name).radius
+                       for f in model.contact_forces], dtype=float)
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    k = len(bodies)
+    if k == 0:
+        return {"centre": np.zeros((q.shape[0], 0, 3)), "indentation": np.zeros((q.shape[0], 0)),
+                "radius": radius, "names": (), "bodies": ()}
+    centre, indentation = evaluate_frames(function, q)
+    return {"centre": centre.reshape(-1, k, 3), "indentation": indentation.reshape(-1, k),
+            "radius": radius, "names": tuple(f.name for f in model.contact_forces),
+            "bodies": bodies}

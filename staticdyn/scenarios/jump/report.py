@@ -1,6 +1,8 @@
 """``staticdyn scenario jump``'s run and output directory: the seed baseline, the optimum from
 several guesses, its forward-simulation check, static optimization beside it, the figures,
-``summary.json``, ``solution.sto`` and ``index.html`` (written staged: no half-written output).
+``summary.json``, ``solution.sto``, ``ground_reactions.mot``, the stick-figure strip and
+animation (:mod:`staticdyn.animation`) and ``index.html`` (written staged: no half-written
+output).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from staticdyn.scenarios.jump.simulate import (
 from staticdyn.scenarios.jump.spec import JumpSpec
 from staticdyn.scenarios.jump.static_comparison import compare_with_static
 
-__all__ = ["ONSET_THRESHOLD", "extensor_order", "onset_order", "run_jump"]
+__all__ = ["ONSET_THRESHOLD", "extensor_order", "ground_reactions", "onset_order", "run_jump"]
 
 #: m, the seed's own hand-set result (§4.3, "~17 cm", with its own, lost, equations).
 SEED_REPORTED_JUMP_HEIGHT = 0.17
@@ -84,8 +86,8 @@ def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, stati
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from staticdyn.animation import solution_motion, write_motion_figures
     from staticdyn.atomic import atomic_path
-    from staticdyn.stick_figure import stick_figure_strip
 
     spec, solution = model.spec, best.solution
     time = solution.time
@@ -140,10 +142,11 @@ def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, stati
     figure.tight_layout()
     save(figure, "ground_force.png")
 
-    coordinates = solution.states[list(COORDINATES)]
-    stick_figure_strip(model.skeleton, coordinates, directory / "stick_figure.png", frames=8,
-                       views=("sagittal",), title="Optimal jump, crouch to lift-off")
-    written.append("stick_figure.png")
+    # the strip and the animation as `staticdyn animate` makes them from this directory
+    # (skeleton.osim, solution.sto, ground_reactions.mot, written before the figures)
+    motion = solution_motion(directory)
+    written += list(write_motion_figures(motion, directory, frames=40, fps=10,
+                                         title="Optimal jump, crouch to lift-off"))
 
     tables = static["tables"]
     figure, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
@@ -161,6 +164,29 @@ def _figures(directory: Path, model: JumpModel, best: JumpSolve, baseline, stati
     figure.tight_layout()
     save(figure, "static_vs_dynamic.png")
     return written
+
+
+def ground_reactions(model: JumpModel, solution) -> pd.DataFrame:
+    """The ground's force on the foot at each node, in the ExternalLoads columns
+    (``ground_force_v[xyz]`` N, ``ground_force_p[xyz]`` m, ``ground_torque_[xyz]`` N m; time
+    index): the vertical force of the toe pin and the heel contact together, at their centre
+    of pressure on the floor (the toe at the ground origin, the heel below the ankle; the
+    pin's horizontal reaction is not among the model's outputs, so the vector is vertical)."""
+    from staticdyn.stick_figure import body_origins
+
+    outputs = [model.outputs(x, u) for x, u in zip(solution.states.to_numpy(),
+                                                   solution.controls.to_numpy(), strict=True)]
+    total = np.array([float(o[0]) for o in outputs])
+    heel = np.array([float(o[1]) for o in outputs])
+    q = solution.states[list(model.skeleton.coordinate_names)].to_numpy()
+    heel_x = body_origins(model.skeleton, q)[:, model.skeleton.body_names.index("shank"), 0]
+    carried = np.abs(total) > 1e-9
+    centre = np.where(carried, heel * heel_x / np.where(carried, total, 1.0), 0.0)
+    zero = np.zeros_like(total)
+    columns = {"ground_force_vx": zero, "ground_force_vy": total, "ground_force_vz": zero,
+               "ground_force_px": centre, "ground_force_py": zero, "ground_force_pz": zero,
+               "ground_torque_x": zero, "ground_torque_y": zero, "ground_torque_z": zero}
+    return pd.DataFrame(columns, index=pd.Index(solution.time, name="time"))
 
 
 def _index_html(summary: dict, figures: Sequence[str]) -> str:
@@ -285,6 +311,8 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
         from staticdyn.model.osim import write_osim
 
         write_osim(model.skeleton, staging / "skeleton.osim")
+        write_storage(ground_reactions(model, solution).reset_index(),
+                      staging / "ground_reactions.mot", name="ground_reactions")
         baseline_table = pd.concat([baseline.states, baseline.excitations.add_suffix(
             "_excitation")], axis=1).reset_index()
         write_storage(baseline_table, staging / "baseline.sto", name="seed-baseline")
