@@ -168,6 +168,12 @@ def test_dynamic_cli_contract(tmp_path):
     assert summary["status"] == "Solve_Succeeded"
     assert (out / "solution.sto").is_file() and (out / "ipopt.log").is_file()
     assert read_storage(out / "muscle_moments.sto").shape[1] == 11
+    # beside the solution, its stick-figure strip and animation (staticdyn animate's defaults)
+    from PIL import Image
+
+    with Image.open(out / "animation.gif") as gif:
+        assert gif.n_frames == 60
+    assert (out / "stick_figure.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_unknown_problem_is_rejected():

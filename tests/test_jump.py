@@ -158,6 +158,12 @@ def test_cli_writes_the_summary(tmp_path):
     assert summary["jump_height_m"] > summary["baseline_jump_height_m"]
     assert (out / "solution.sto").exists() and (out / "index.html").exists()
     assert (out / "skeleton.osim").exists()
+    # the motion as staticdyn animate shows it: the foot's ground force from crouch to lift-off
+    from staticdyn.io.storage import read_storage
+
+    grf = read_storage(out / "ground_reactions.mot")
+    assert grf["ground_force_vy"].iloc[0] > 0 and abs(grf["ground_force_vy"].iloc[-1]) < 1.0
+    assert (out / "animation.gif").is_file() and (out / "stick_figure.png").is_file()
     assert summary["extensor_onset_order"] in ("proximal-to-distal", "distal-to-proximal",
                                                "simultaneous", "mixed", "not recruited")
 

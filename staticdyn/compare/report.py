@@ -4,9 +4,11 @@
 directory::
 
     out_dir/
-        index.html        self-contained page (figures embedded as base64 PNG)
+        index.html        self-contained page (figures embedded as base64 PNG / GIF)
         summary.json      ``ComparisonInputs.summary``
-        figures/*.png     the same figures as files
+        figures/*.png     the same figures as files (with the dynamic solution's directory
+                          also its stick-figure strip and animation.gif, staticdyn.animation)
+        dynamic/          that directory, when the pipeline solved it
         tables/*.csv      muscle_table, contact_table, timing_table, difference_windows, events
 
 The directory is written into a staging sibling and renamed over ``out_dir`` only when complete,
@@ -363,13 +365,36 @@ def _check(inputs: ComparisonInputs) -> None:
             raise ValueError(f"{name} lacks columns {', '.join(absent)}")
 
 
+def _motion_pictures(dynamic: Path, pictures_dir: Path) -> list[tuple[str, Path, str]]:
+    """The dynamic solution's stick-figure strip and animation (made in its directory if the
+    solve did not, as ``staticdyn animate`` does), copied among the figures."""
+    from staticdyn.animation import (
+        ANIMATION_FILE,
+        STRIP_FILE,
+        solution_motion,
+        write_motion_figures,
+    )
+
+    if not ((dynamic / STRIP_FILE).is_file() and (dynamic / ANIMATION_FILE).is_file()):
+        write_motion_figures(solution_motion(dynamic), dynamic)
+    strip = Path(shutil.copy(dynamic / STRIP_FILE, pictures_dir / STRIP_FILE))
+    gif = Path(shutil.copy(dynamic / ANIMATION_FILE, pictures_dir / ANIMATION_FILE))
+    return [("The predicted walk", gif,
+             "The dynamic solution's full gait cycle (a half cycle and its mirror image), "
+             "sagittal and, in 3-D, frontal; arrows: each foot's ground reaction at its centre "
+             "of pressure; circles: the contact spheres."),
+            ("The predicted walk, frame by frame", strip,
+             "Eight poses evenly spaced over the cycle, the same drawing.")]
+
+
 def write_report(inputs: ComparisonInputs, out_dir: str | Path) -> Path:
     """Write the comparison report into ``out_dir`` (replaced atomically) and return the path
     of its ``index.html``.
 
     Writes ``tables/*.csv`` (full precision), ``summary.json``, ``figures/*.png``
-    (joint_moments, muscle_forces[_N], contact_forces, differences) and ``index.html``, which
-    embeds the figures and shows the tables with 3 significant digits.
+    (joint_moments, muscle_forces[_N], contact_forces, differences; with the dynamic
+    solution's directory, its ``stick_figure.png`` and ``animation.gif``) and ``index.html``,
+    which embeds the figures and shows the tables with 3 significant digits.
     """
     _check(inputs)
     out_dir = Path(out_dir)
@@ -399,6 +424,8 @@ def write_report(inputs: ComparisonInputs, out_dir: str | Path) -> Path:
         atomic_write_json(staging / "summary.json", _jsonable(inputs.summary))
 
         pictures: list[tuple[str, Path, str]] = []
+        if inputs.dynamic_directory is not None:
+            pictures += _motion_pictures(staging / "dynamic", pictures_dir)
         path = figures.joint_moments_figure(inputs, pictures_dir / "joint_moments.png")
         pictures.append(("Joint moments (A&P Figs 3–4)", path,
                          "Muscle moments of the dynamic solution about the right hip, knee and "
