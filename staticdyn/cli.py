@@ -75,15 +75,25 @@ def command_inverse_dynamics(args: argparse.Namespace) -> int:
 
 
 def command_muscle_analysis(args: argparse.Namespace) -> int:
+    from staticdyn.fiber_equilibrium import unsupported_muscle
     from staticdyn.muscle_analysis import muscle_analysis
 
     model = _model(args.model)
     analysis = muscle_analysis(model, args.coordinates, lowpass=args.lowpass, start=args.start,
-                               end=args.end)
+                               end=args.end, activations=args.activations)
     with staged_directory(args.out) as staging:
         analysis.to_sto(staging)
-    print(f"wrote {args.out}/lengths.sto and moment_arms/ ({len(analysis.lengths)} frames × "
-          f"{model.n_muscles} muscles × {model.n_coordinates} coordinates)")
+    fibers = (", fiber and tendon states" if analysis.fibers is not None else "")
+    print(f"wrote {args.out}/lengths.sto, moment_arms/{fibers} ({len(analysis.lengths)} frames "
+          f"× {model.n_muscles} muscles × {model.n_coordinates} coordinates)")
+    if analysis.fibers is None:
+        print(f"note: no fiber states: muscle {unsupported_muscle(model)} (only "
+              "Thelen2003Muscle's tendon equilibrium is implemented)", file=sys.stderr)
+    if analysis.unequilibrated:
+        muscle, at = analysis.unequilibrated[0]
+        print(f"note: {len(analysis.unequilibrated)} muscle-frame(s) did not reach fiber-tendon "
+              f"equilibrium (first {muscle} at {at:.4g} s; OpenSim's AnalyzeTool warns there "
+              "too); their states are the last iterate", file=sys.stderr)
     return 0
 
 
@@ -301,8 +311,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=command_inverse_dynamics)
 
     p = commands.add_parser("muscle-analysis",
-                            help="muscle-tendon lengths and moment arms along a motion")
+                            help="muscle-tendon lengths, moment arms, fiber and tendon states "
+                                 "along a motion")
     _add_motion_arguments(p)
+    p.add_argument("--activations", type=Path, default=None,
+                   help="activations .sto (muscle-name columns, e.g. staticdyn static's "
+                        "activations.sto) the fiber states are at; default: each muscle's "
+                        "default_activation, as OpenSim's AnalyzeTool")
     p.add_argument("--out", required=True, type=Path, help="output directory")
     p.set_defaults(run=command_muscle_analysis)
 

@@ -125,7 +125,8 @@ def trial_report(out: str | Path, *, model_name: str = "subject01_gait2354",
     id_seconds = time.perf_counter() - started
     say("[3/5] muscle analysis (lengths, moment arms)")
     started = time.perf_counter()
-    analysis = muscle_analysis(model, trial.coordinates, lowpass=lowpass, start=start, end=end)
+    analysis = muscle_analysis(model, trial.coordinates, lowpass=lowpass, start=start, end=end,
+                               fibers=False)  # the page shows lengths and moment arms only
     ma_seconds = time.perf_counter() - started
 
     say("[4/5] static optimization (ideal and FLV muscles) and joint contact forces")
