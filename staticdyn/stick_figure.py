@@ -188,9 +188,11 @@ def draw_frame(ax, model: Model, motion: MotionFrames, frame: int, *, view: str 
         force, point = load.force[frame], load.point[frame]
         if np.hypot(force[horizontal], force[vertical]) < 0.02 * motion.body_weight:
             continue  # no arrow for a foot in the air
+        length = np.hypot(force[horizontal], force[vertical]) * scale
+        head = min(0.04, 0.4 * length)  # a short arrow keeps a head shorter than itself
         arrow = FancyArrow(point[horizontal] + offset, point[vertical],
                            force[horizontal] * scale, force[vertical] * scale,
-                           width=0.006, head_width=0.03, head_length=0.04,
+                           width=0.006, head_width=0.75 * head, head_length=head,
                            length_includes_head=True, color=_LOAD_COLOURS[side_of(name)],
                            alpha=0.85)
         ax.add_patch(arrow)
