@@ -357,23 +357,33 @@ def animate(motion: Motion, path: str | Path, *, frames: int = 60, fps: float = 
         ax.tick_params(labelsize=7)
     axes[0].set_ylabel("height (m)", fontsize=8)
     figure.text(0.5, 0.01, _legend(model, drawn).rstrip("; "), ha="center", fontsize=7)
-    shown: list = []
-
-    def draw(k: int) -> None:
-        for artist in shown:  # the previous frame's figure (the axes stay as set up)
-            artist.remove()
-        shown.clear()
-        for ax, view in zip(axes, views, strict=True):
-            shown.extend(draw_frame(ax, model, drawn, k, view=view))
+    # The axes, floor and caption are drawn once; each frame restores them and draws only its
+    # figure and clock on top (matplotlib's blitting), then hands the image to Pillow.
+    canvas = figure.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(figure.bbox)
+    images = []
+    for k in range(drawn.n_frames):
+        canvas.restore_region(background)
         header.set_text(f"{title or motion.description or model.name}\nt = "
                         f"{drawn.time[k]:.3f} s")
-
-    images = []
-    for k in range(drawn.n_frames):  # each frame drawn once, then handed to Pillow
-        draw(k)
-        figure.canvas.draw()
-        images.append(Image.fromarray(np.asarray(figure.canvas.buffer_rgba())).convert(
-            "RGB").quantize(colors=64, method=Image.Quantize.MEDIANCUT))
+        artists = []
+        for ax, view in zip(axes, views, strict=True):
+            artists += draw_frame(ax, model, drawn, k, view=view)
+        for artist in artists:
+            artist.axes.draw_artist(artist)
+        figure.draw_artist(header)
+        images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB"))
+        for artist in artists:
+            artist.remove()
+    # one palette for the whole GIF, from a few frames side by side (quantizing each frame on
+    # its own was most of the time)
+    picks = images[:: max(1, len(images) // 6)]
+    montage = Image.new("RGB", (picks[0].width * len(picks), picks[0].height))
+    for i, image in enumerate(picks):
+        montage.paste(image, (i * image.width, 0))
+    palette = montage.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+    images = [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
     plt.close(figure)
     path = Path(path)
     with atomic_path(path) as temporary:
