@@ -78,9 +78,12 @@ def test_half_cycle_becomes_the_full_cycle_with_the_solutions_own_contact_forces
 
 def test_stance_foot_stays_on_the_floor_in_every_animated_frame(solution_directory):
     """The acceptance check of issue 19: in stance (the foot carries > 10 % body weight), the
-    foot's lowest contact-sphere bottom is within its contact penetration + 1 cm of the floor.
-    The penetration is what Hertz contact needs to carry the foot's vertical force on one
-    sphere (an upper bound: the foot's spheres share it), not the drawn geometry itself."""
+    foot's lowest contact-sphere bottom is within its contact penetration + 1 cm of the floor:
+    at most 1 cm above it (not floating) and at most the penetration + 1 cm below it. The
+    penetration is not the drawn geometry itself but the Hertz indentation at which the foot's
+    smallest sphere alone would carry the foot's peak vertical force (deeper than any of its
+    spheres needs without damping; per-frame forces are not a bound: Hunt-Crossley damping lets
+    a rising foot's spheres sit deeper than their force alone implies)."""
     motion = resample(solution_motion(solution_directory), FRAMES)
     model = motion.model
     drawn = motion_frames(model, motion.coordinates, motion.loads)
@@ -99,10 +102,10 @@ def test_stance_foot_stays_on_the_floor_in_every_animated_frame(solution_directo
         vertical = load.force[:, 1]
         stance = vertical > 0.1 * model.body_weight
         assert stance.any() and (~stance).any(), foot  # each foot has stance and swing
-        penetration = (np.clip(vertical, 0.0, None) / hertz) ** (2.0 / 3.0)
+        penetration = (vertical.max() / hertz) ** (2.0 / 3.0)
         height = bottom[stance] - floor
         assert (height <= 0.01).all(), (foot, height.max())
-        assert (height >= -(penetration[stance] + 0.01)).all(), (foot, height.min())
+        assert (height >= -(penetration + 0.01)).all(), (foot, height.min(), penetration)
         stance_frames += int(stance.sum())
     assert stance_frames >= FRAMES  # stance covers over half the cycle per foot, double support
     # in swing the foot leaves the floor somewhere
