@@ -160,6 +160,12 @@ def test_animate_refuses_bad_input_in_one_line_and_writes_nothing(solution_direc
     assert list(empty.iterdir()) == []
     code, _, err = _main(capsys, "animate", str(bad))
     assert code == 2 and "give --model" in err
+    failed = tmp_path / "failed"
+    failed.mkdir()
+    (failed / "summary.json").write_text('{"outcome": "failed", "model": "moco_2d_gait"}')
+    code, _, err = _main(capsys, "animate", str(failed))
+    assert code == 2 and "the solve failed" in err
+    assert sorted(p.name for p in failed.iterdir()) == ["summary.json"]
     code, _, err = _main(capsys, "animate", str(solution_directory), "--frames", "1", "--out",
                          str(tmp_path / "one"))
     assert code == 2 and "--frames 1" in err
