@@ -198,14 +198,30 @@ def _functions(model: Model) -> dict[str, casadi.Function]:
 
 
 def _mapped(model: Model, functions: dict, name: str, n_frames: int):
-    """``functions[name]`` over frames: (n_frames, n_muscles) arrays in and out."""
-    mapped = cached(model, f"fiber_equilibrium:{name}:{n_frames}",
-                    lambda: functions[name].map(n_frames, "serial"))
+    """``functions[name]`` over frames: (n_frames, n_muscles) arrays in and out; with
+    ``rows`` (a boolean mask of frames) only those frames are evaluated (the others' outputs
+    are NaN), so the iterations left to a few stubborn muscles stay cheap."""
 
-    def evaluate(*arrays):
-        result = mapped(*(np.asarray(x, dtype=float).T for x in arrays))
+    def mapped(n: int):
+        return cached(model, f"fiber_equilibrium:{name}:{n}",
+                      lambda: functions[name].map(n, "serial"))
+
+    def call(arrays) -> list[np.ndarray]:
+        n = arrays[0].shape[0]
+        result = mapped(n)(*(x.T for x in arrays))
         result = result if isinstance(result, tuple | list) else [result]
         return [np.asarray(r).T for r in result]
+
+    def evaluate(*arrays, rows: np.ndarray | None = None):
+        arrays = [np.asarray(x, dtype=float) for x in arrays]
+        if rows is None or rows.all():
+            return call(arrays)
+        outputs = [np.full((n_frames, model.n_muscles), np.nan)
+                   for _ in range(functions[name].n_out())]
+        if rows.any():
+            for output, values in zip(outputs, call([x[rows] for x in arrays]), strict=True):
+                output[rows] = values
+        return outputs
     return evaluate
 
 
@@ -265,12 +281,14 @@ def fiber_states(model: Model, length: np.ndarray, speed: np.ndarray,
             h = np.where(searching & stalled, 0.0, h)
             trial = np.maximum(trial, minimum)
             lce = np.where(searching, trial, lce)
-            error = np.where(searching, error_of(length, a, lce, fv)[0], error)
+            rows = searching.any(axis=1)
+            error = np.where(searching, error_of(length, a, lce, fv, rows=rows)[0], error)
             done = (h <= _SQRT_EPS) | (np.abs(error) < np.abs(previous_error))
             h = np.where(searching & ~done, 0.5 * h, h)
             searching &= ~done
-        new_derror = partials_of(length, a, lce, fv)[0]
-        _, new_fv = velocity_of(length, speed, a, lce, fv)
+        rows = active.any(axis=1)
+        new_derror = partials_of(length, a, lce, fv, rows=rows)[0]
+        _, new_fv = velocity_of(length, speed, a, lce, fv, rows=rows)
         derror = np.where(active, new_derror, derror)
         fv = np.where(active, new_fv, fv)
         iterations += active
