@@ -113,6 +113,17 @@ def test_cli_writes_the_states_and_says_when_a_model_has_none(tmp_path, capsys):
     for name in ("fiber_lengths", "fiber_velocities", "tendon_lengths", "tendon_velocities",
                  "tendon_forces", "pennation_angles", "normalized_fiber_lengths"):
         assert read_storage(out / f"{name}.sto").shape == (67, 55), name
+    # --activations: a file without one muscle's column is refused in one line, nothing written
+    forces = read_storage(out / "tendon_forces.sto")
+    bad = write_storage(forces.drop(columns="soleus_r").assign(
+        **{m: 0.2 for m in forces.columns if m not in ("time", "soleus_r")}),
+        tmp_path / "activations.sto", in_degrees=False, name="activations")
+    assert main(["muscle-analysis", "--model", "subject01_gait2354", "--coordinates",
+                 str(files["coordinates"]), "--lowpass", "6", "--start", "0.5", "--end", "1.6",
+                 "--activations", str(bad), "--out", str(tmp_path / "refused")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "activations.sto" in lines[0] and "soleus_r" in lines[0], lines
+    assert not (tmp_path / "refused").exists()
 
 
 def test_a_compliant_millard_model_gets_path_quantities_only():
