@@ -23,9 +23,11 @@ fiber sits at its minimum length and would shorten; the tendon velocity is v_MT 
 A muscle that ignores tendon compliance (``ignore_tendon_compliance``) has the rigid-tendon
 state (tendon at slack length, fiber along the path), its tendon force the fiber force along it.
 
-The algorithm is Thelen2003Muscle's; the curves are each muscle class's own, so Millard2012 and
-DeGrooteFregly2016 muscles with compliant tendons get the same heuristic on their own curves
-(OpenSim's classes have their own initializers there: parity is tested for Thelen2003Muscle).
+The algorithm is Thelen2003Muscle's, on its own curves (``staticdyn.model.muscles``); parity
+with OpenSim is tested in ``tests/test_parity_muscle_analysis.py``. Millard2012 and
+DeGrooteFregly2016 muscles with compliant tendons have their own initializers in OpenSim (fiber
+damping, other heuristics), not written here: :func:`fiber_states` refuses them
+(:func:`unsupported_muscle`) rather than give other numbers than OpenSim's.
 """
 
 from __future__ import annotations
