@@ -60,7 +60,8 @@ def process_kinematics(model: Model, coordinates: pd.DataFrame | str | Path, *,
                        lowpass: float | None = None, start: float | None = None,
                        end: float | None = None,
                        tool: Literal["inverse_dynamics", "analyze"] = "inverse_dynamics",
-                       fill_missing: bool = False, exact: bool = False) -> Kinematics:
+                       fill_missing: bool = False, exact: bool = False,
+                       times: np.ndarray | None = None) -> Kinematics:
     """q, q̇, q̈ at the frames OpenSim's tools use, from a coordinates table or .mot file.
 
     Parameters
@@ -75,6 +76,9 @@ def process_kinematics(model: Model, coordinates: pd.DataFrame | str | Path, *,
         recursion and of GCVSPL (:mod:`staticdyn.signal`), OpenSim's numbers identically, far
         slower (``benchmarks/README.md``); choose it to reproduce an OpenSim result to the last
         digit.
+    times : (k,) s within ``[start, end]``: q, q̇, q̈ of InverseDynamicsTool's quintic spline at
+        these times instead of at the storage frames (``tool="inverse_dynamics"`` only; the
+        collocation points of :func:`staticdyn.dynamic_inverse`).
     """
     table = load_coordinates(coordinates)
     source = str(table.attrs.get("source", coordinates if isinstance(coordinates, str | Path)
@@ -93,8 +97,13 @@ def process_kinematics(model: Model, coordinates: pd.DataFrame | str | Path, *,
         for c in model.coordinates])
     scale = np.array([np.pi / 180 if in_degrees and c.is_rotational else 1.0
                       for c in model.coordinates])
+    if times is not None:
+        times = np.asarray(times, dtype=float).reshape(-1)
+        if times.size and (times[0] < start - 1e-9 or times[-1] > end + 1e-9):
+            raise DataError(f"{source}: times {times[0]:g}–{times[-1]:g} s outside "
+                            f"{start:g}–{end:g} s")
     time, q, qd, qdd = process_coordinates(raw_time, values, lowpass, start, end, tool=tool,
-                                           column_scale=scale, exact=exact)
+                                           column_scale=scale, exact=exact, times=times)
     return Kinematics(model, time, q, qd, qdd, source)
 
 

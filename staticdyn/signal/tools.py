@@ -59,6 +59,7 @@ def process_coordinates(
     tool: Literal["inverse_dynamics", "analyze"] = "inverse_dynamics",
     column_scale: np.ndarray | float | None = None,
     exact: bool = False,
+    times: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Frames, q, qdot and qddot exactly as OpenSim's tools derive them from a ``.mot``.
 
@@ -87,6 +88,9 @@ def process_coordinates(
         1 for translational); None keeps the file's units.
     exact : bit-exact ports of OpenSim's recursion and GCVSPL (identical numbers, slower)
         instead of SciPy (1st / 2nd derivatives within ~1e-9 / ~1e-8 relative).
+    times : (k,) s, with ``tool="inverse_dynamics"`` only: evaluate the quintic spline (value,
+        1st and 2nd derivative) at these times instead of the storage frames (e.g. the
+        collocation points of a dynamic optimization); ``start`` and ``end`` are then unused.
 
     Returns
     -------
@@ -109,9 +113,18 @@ def process_coordinates(
     if column_scale is not None:
         scale = np.broadcast_to(np.asarray(column_scale, dtype=float), (y_proc.shape[1],))
         y_proc = y_proc * scale
+    q_spline = CoordinateSpline(t_proc, y_proc, degree=5, exact=exact)
+    if times is not None:
+        if tool != "inverse_dynamics":
+            raise DataError("process_coordinates: times= needs tool='inverse_dynamics'")
+        t_out = np.asarray(times, dtype=float).reshape(-1)
+        q, qdot, qddot = (q_spline.value(t_out), q_spline.derivative(t_out, 1),
+                          q_spline.derivative(t_out, 2))
+        if one_d:
+            q, qdot, qddot = q[:, 0], qdot[:, 0], qddot[:, 0]
+        return t_out, q, qdot, qddot
     frames = select_frames(t_proc, start, end)
     t_out = t_proc[frames]
-    q_spline = CoordinateSpline(t_proc, y_proc, degree=5, exact=exact)
     if tool == "inverse_dynamics":
         q = q_spline.value(t_out)
         qdot = q_spline.derivative(t_out, 1)
