@@ -7,6 +7,9 @@ The public API, re-exported::
     trial = sd.load_trial("subject01_walk1")
     so = sd.static_optimization(model, trial.coordinates, loads=trial.external_loads,
                                 reserves=trial.reserves, lowpass=6, start=0.5, end=1.6)
+    do = sd.dynamic_inverse(model, trial.coordinates, loads=trial.external_loads,
+                            reserves=trial.reserves, lowpass=6, start=0.5, end=1.6,
+                            muscles="flv-compliant", activation="anderson_pandy")
 
 Public names never shadow a subpackage or module: ``staticdyn.compare`` is the comparison
 subpackage (its functions are ``compare_solutions`` and ``comparison_report``).
@@ -14,6 +17,7 @@ subpackage (its functions are ``compare_solutions`` and ``comparison_report``).
 
 from staticdyn.compare import compare_solutions, comparison_report
 from staticdyn.errors import DataError, FileFormatError, StaticdynError, UnsupportedModelError
+from staticdyn.inverse.solve import DynamicInverseSolution, dynamic_inverse
 from staticdyn.inverse_dynamics import inverse_dynamics, process_kinematics
 from staticdyn.io.external_loads import read_external_loads
 from staticdyn.io.storage import read_storage, write_storage
@@ -29,8 +33,9 @@ from staticdyn.static.solve import StaticSolution, static_optimization
 __version__ = "0.1.0"
 
 __all__ = [
-    "DataError", "FileFormatError", "Model", "StaticProblem", "StaticSolution", "StaticdynError",
-    "compare_solutions", "comparison_report",
+    "DataError", "DynamicInverseSolution", "FileFormatError", "Model", "StaticProblem",
+    "StaticSolution", "StaticdynError",
+    "compare_solutions", "comparison_report", "dynamic_inverse",
     "UnsupportedModelError", "inverse_dynamics", "joint_contact_forces", "list_models",
     "list_trials", "load_model", "load_trial", "muscle_analysis", "process_kinematics",
     "read_external_loads", "read_osim", "read_storage", "static_optimization", "write_osim",

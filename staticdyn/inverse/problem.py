@@ -324,6 +324,7 @@ def optimal_control_problem(problem: DynamicInverseProblem, data: NodeData,
     for reserve, scale in zip(problem.reserves, scales, strict=True):
         controls.append(Variable(reserve.name, reserve.min_control, reserve.max_control,
                                  scale=float(max(scale, 1.0))))
+    reserve_names = {reserve.name for reserve in problem.reserves}
     x, u, p, t = _symbols(layout.n_states, layout.n_controls)
     activation, tendon_force, drive, derivative, reserves = layout.split(x, u)
     rates = _activation_rates(problem, drive, activation)
@@ -349,11 +350,14 @@ def optimal_control_problem(problem: DynamicInverseProblem, data: NodeData,
         goals.append(IntegralGoal("reserves", casadi.Function(
             "reserve_effort", [x, u, p, t], [_power(reserves, problem.exponent)])))
     # Controls whose Hermite–Simpson midpoint values are free (the engine's
-    # ``derivative_controls``): tendon force derivatives, and the reserves, which must meet the
-    # pelvis residual forces at every grid point (interpolated at the midpoint they cannot:
-    # the inverse-dynamics moments are not linear between mesh points).
-    derivative_controls = [c.name for c in controls if c.name.endswith("_derivative")]
-    derivative_controls += [reserve.name for reserve in problem.reserves]
+    # ``derivative_controls``): the tendon force derivatives, and the reserves, which must
+    # meet the pelvis residual forces at every grid point (interpolated at the midpoints they
+    # could not: the inverse-dynamics moments are not linear between mesh points). The
+    # excitations are interpolated at the midpoints (Moco's ``interpolate_control_midpoints``):
+    # free there, an excitation would gain a mode, +δ at mesh points and −δ/2 at midpoints,
+    # that leaves every activation unchanged and that the objective hardly determines.
+    derivative_controls = [c.name for c in controls
+                           if c.name.endswith("_derivative") or c.name in reserve_names]
     if problem.activation == "none":
         # Every grid point its own static problem: no control is interpolated at midpoints.
         derivative_controls = [c.name for c in controls]

@@ -265,7 +265,6 @@ def solve_dynamic_inverse(problem: DynamicInverseProblem, kinematics: Kinematics
     """Solve ``problem`` on ``kinematics`` (at the grid points of ``mesh_intervals`` uniform
     intervals of ``method``) for the joint moments ``target`` (n_grid, n_coordinates)."""
     setup_started = wallclock.perf_counter() if setup_started is None else setup_started
-    model = problem.model
     frames = assemble(problem.static_problem, kinematics, target)
     data = node_data(problem, frames)
     guess, reserve_scales = static_guess(problem, data)
