@@ -310,6 +310,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=None, help="output directory")
     p.set_defaults(run=command_dynamic)
 
+    from staticdyn.inverse.command import add_dynamic_inverse_parser
+
+    add_dynamic_inverse_parser(commands)
+
     p = commands.add_parser(
         "report", help="the Anderson & Pandy 2001 static-vs-dynamic comparison, as a report")
     p.add_argument("--model", default=None,
