@@ -106,7 +106,7 @@ def test_one_muscle_activation_is_static_and_excitation_leads_by_equation_2():
     # A knee reserve (optimal force 1 N m) takes what the midpoints cannot meet exactly.
     solution = dynamic_inverse(model, coordinates, moments=moments, muscles="ideal",
                                activation="anderson_pandy", reserves={"knee_angle_r": 1.0},
-                               mesh_interval=0.02)
+                               mesh_interval=0.02, tolerance=1e-8, constraint_tolerance=1e-8)
     assert solution.success, solution.message
     assert solution.moment_residual.max() <= MOMENT_TOLERANCE
     static = static_at_nodes(solution, "ideal")
@@ -138,7 +138,7 @@ def test_two_muscles_differ_from_static_where_the_moment_drops_fast():
     coordinates, moments = knee_motion(time, np.full_like(time, -0.5), moment)
     solution = dynamic_inverse(model, coordinates, moments=moments, muscles="flv",
                                activation="anderson_pandy", reserves={"knee_angle_r": 1.0},
-                               mesh_interval=0.01)
+                               mesh_interval=0.01, tolerance=1e-8, constraint_tolerance=1e-8)
     assert solution.success, solution.message
     assert solution.moment_residual.max() <= MOMENT_TOLERANCE
     static = static_at_nodes(solution, "flv")
@@ -170,7 +170,7 @@ def test_reduced_trial_compliant_solve(subject):
     for key in ("frames", "solve_seconds", "iterations", "status", "objective",
                 "max_constraint_violation", "max_moment_residual", "muscles", "activation"):
         assert key in summary
-    assert summary["frames"] == len(solution.activations) == 21
+    assert summary["frames"] == len(solution.activations) == 11  # trapezoidal, 10 intervals
     assert summary["objective"] == pytest.approx(sum(solution.objective_terms.values()))
 
 

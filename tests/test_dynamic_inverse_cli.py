@@ -47,7 +47,7 @@ def test_dynamic_inverse_contract_with_contact(trial_files, tmp_path):
                 "max_constraint_violation", "max_moment_residual", "muscles", "activation"):
         assert key in summary, key
     assert summary["status"] == "Solve_Succeeded"
-    assert summary["frames"] == 11  # 5 mesh intervals of 0.02 s, Hermite–Simpson
+    assert summary["frames"] == 6  # 5 mesh intervals of 0.02 s, trapezoidal
     assert summary["max_moment_residual"] <= 1e-3
     assert summary["muscles"] == "flv" and summary["activation"] == "anderson_pandy"
     static_out = tmp_path / "so"

@@ -41,14 +41,17 @@ def add_dynamic_inverse_parser(commands) -> None:
                    default="anderson_pandy",
                    help="A&P 2001 Eq. 2 (22/200 ms; default), De Groote 2016 (each "
                         "muscle's time constants) or none (activation as the control)")
-    p.add_argument("--criterion", choices=("excitation", "activation"), default="excitation",
-                   help="∫ Σ excitation^p dt (default, as MocoInverse) or activation^p")
+    p.add_argument("--criterion", choices=("excitation", "activation"), default=None,
+                   help="∫ Σ excitation^p dt or activation^p dt; default excitation with "
+                        "--activation de_groote (MocoInverse's), activation otherwise")
     p.add_argument("--exponent", type=float, default=2.0)
     p.add_argument("--reserves", type=Path, default=None,
                    help="OpenSim actuator .xml (reserves and residuals)")
     p.add_argument("--mesh-interval", type=float, default=0.02, help="s (default 0.02)")
-    p.add_argument("--transcription", choices=("hermite-simpson", "trapezoidal"),
-                   default="hermite-simpson")
+    p.add_argument("--transcription", choices=("trapezoidal", "hermite-simpson"),
+                   default="trapezoidal",
+                   help="collocation scheme (default trapezoidal: collocation points = mesh "
+                        "points; hermite-simpson also meets the moments at the midpoints)")
     p.add_argument("--contact", action="store_true",
                    help="also joint contact forces (joint_contact.sto); needs --loads")
     p.add_argument("--max-iterations", type=int, default=500)

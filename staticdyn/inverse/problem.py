@@ -52,6 +52,16 @@ TENDON_FORCE_DERIVATIVE_SCALE = 10.0
 TENDON_FORCE_DERIVATIVE_BOUND = 100.0
 #: Scale of the activation rate when the activation is its own control (``"none"``), 1/s.
 ACTIVATION_RATE_SCALE = 10.0
+#: Scale of the excitation rate ė when the excitations are smoothed states, 1/s.
+EXCITATION_RATE_SCALE = 10.0
+#: λ of λ ∫ Σ ė² dt (s²) that ``dynamic_inverse`` puts on A&P 2001 Eq. 2's excitations by
+#: default. With Eq. 2 the excitation is not determined by the activation criterion on a
+#: collocation grid: the activations at the grid points pin only the sums of neighbouring
+#: slopes (trapezoidal: ȧ_k + ȧ_(k+1) = 2 Δa/h), so the excitations can ring from point to
+#: point at no cost; and u² is concave in ȧ where a > τ_rise/τ_fall (Eq. 2: ȧ ≈ u²/τ_rise for
+#: large u), so an excitation criterion favours bursts. A small penalty on ė removes both
+#: (measured on subject01 walk1: benchmarks/README.md).
+DEFAULT_SMOOTHING = 1e-4
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,8 @@ class DynamicInverseProblem:
         ``none`` (activation as the control).
     criterion : ``excitation`` (∫ Σ e^p dt, MocoInverse's) or ``activation`` (∫ Σ a^p dt).
     exponent : p ≥ 1, also of the reserves' ∫ Σ c^p dt (as static optimization weights them).
+    excitation_smoothing : λ ≥ 0, s²; > 0 makes the excitations states, their rates ė controls,
+        and adds λ ∫ Σ ė² dt to the objective (see :data:`DEFAULT_SMOOTHING`).
     reserves : reserve/residual actuator specs (as :class:`StaticProblem`).
     activation_time_constants : (n_muscles,) rise (A&P) or activation (De Groote) time
         constants, s.
@@ -83,6 +95,7 @@ class DynamicInverseProblem:
     reserves: tuple = ()
     activation_time_constants: tuple[float, ...] = ()
     deactivation_time_constants: tuple[float, ...] = ()
+    excitation_smoothing: float = 0.0
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("muscles", self.muscles, MUSCLE_MODELS),
@@ -92,6 +105,8 @@ class DynamicInverseProblem:
                 raise DataError(f"{name} must be one of {allowed}, got {value!r}")
         if not self.exponent >= 1:
             raise DataError(f"exponent must be ≥ 1, got {self.exponent}")
+        if not self.excitation_smoothing >= 0:
+            raise DataError(f"excitation_smoothing must be ≥ 0, got {self.excitation_smoothing}")
         n = self.model.n_muscles
         for name in ("activation_time_constants", "deactivation_time_constants"):
             values = tuple(float(v) for v in getattr(self, name))
@@ -103,6 +118,11 @@ class DynamicInverseProblem:
             if other:
                 raise DataError("flv-compliant dynamic inverse needs DeGrooteFregly2016 muscles "
                                 f"(convert with degroote_muscles); not: {other[:3]}")
+
+    @property
+    def smoothed(self) -> bool:
+        """True when the excitations are states with a penalized rate."""
+        return self.excitation_smoothing > 0 and self.activation != "none"
 
     @property
     def compliant(self) -> bool:
@@ -190,30 +210,46 @@ def _symbols(n_x: int, n_u: int):
 
 @dataclass(frozen=True)
 class Layout:
-    """Where each quantity sits in the state and control vectors."""
+    """Where each quantity sits in the state and control vectors.
+
+    States: activations, (normalized tendon forces,) (excitations, when they are smoothed).
+    Controls: excitations, their rates (smoothed) or activation rates (``activation="none"``);
+    (normalized tendon force derivatives;) reserve controls.
+    """
 
     n_muscles: int
     n_reserves: int
     compliant: bool
+    smoothed: bool = False
 
     @property
     def n_states(self) -> int:
-        return self.n_muscles * (2 if self.compliant else 1)
+        return self.n_muscles * (1 + int(self.compliant) + int(self.smoothed))
 
     @property
     def n_controls(self) -> int:
-        return self.n_muscles * (2 if self.compliant else 1) + self.n_reserves
+        return self.n_muscles * (1 + int(self.compliant)) + self.n_reserves
 
-    def split(self, x, u):
-        """(activation, tendon force or None, excitation-or-rate, tendon force derivative or
-        None, reserve controls)."""
+    def split(self, x, u) -> dict:
+        """``activation``, ``tendon_force`` (or None), ``excitation`` (state or control),
+        ``drive`` (the first control block: excitation, its rate, or the activation rate),
+        ``tendon_force_derivative`` (or None), ``reserves``."""
         m = self.n_muscles
-        activation = x[:m]
-        tendon_force = x[m:2 * m] if self.compliant else None
+        states = iter(range(0, x.numel(), m))
+        activation = x[next(states):][:m]
+        tendon_force = x[next(states):][:m] if self.compliant else None
         drive = u[:m]
-        derivative = u[m:2 * m] if self.compliant else None
-        reserves = u[u.numel() - self.n_reserves:] if self.n_reserves else SX(0, 1)
-        return activation, tendon_force, drive, derivative, reserves
+        excitation = x[next(states):][:m] if self.smoothed else drive
+        return {"activation": activation, "tendon_force": tendon_force,
+                "excitation": excitation, "drive": drive,
+                "tendon_force_derivative": u[m:2 * m] if self.compliant else None,
+                "reserves": u[u.numel() - self.n_reserves:] if self.n_reserves else SX(0, 1)}
+
+
+def layout_of(problem: DynamicInverseProblem) -> Layout:
+    """The state/control layout of ``problem``."""
+    return Layout(problem.model.n_muscles, len(problem.reserves), problem.compliant,
+                  problem.smoothed)
 
 
 def node_functions(problem: DynamicInverseProblem, data: NodeData
@@ -223,7 +259,7 @@ def node_functions(problem: DynamicInverseProblem, data: NodeData
     equilibrium residual (n_muscles,)."""
     model = problem.model
     m, r = model.n_muscles, len(problem.reserves)
-    layout = Layout(m, r, problem.compliant)
+    layout = layout_of(problem)
     x, u, _, _ = _symbols(layout.n_states, layout.n_controls)
     d = SX.sym("d", data.values.shape[1])
     rows, columns = _column_major(data.pattern)
@@ -232,7 +268,9 @@ def node_functions(problem: DynamicInverseProblem, data: NodeData
     matrix = SX(casadi.Sparsity.triplet(n_c, m + r, rows.tolist(), columns.tolist()),
                 d[:nnz])
     rhs = d[nnz:nnz + n_c]
-    activation, tendon_force, _, derivative, reserves = layout.split(x, u)
+    parts = layout.split(x, u)
+    activation, tendon_force = parts["activation"], parts["tendon_force"]
+    derivative, reserves = parts["tendon_force_derivative"], parts["reserves"]
     if problem.compliant:
         # Σ_m r_jm F0_m F̃_T,m + Σ_r b_jr c_r = T_j (A&P 2001 Eq. 13 with tendon forces)
         moments = casadi.mtimes(matrix, casadi.vertcat(tendon_force, reserves)) - rhs
@@ -303,33 +341,46 @@ def optimal_control_problem(problem: DynamicInverseProblem, data: NodeData,
     equilibrium). Goals: ∫ Σ e^p (or a^p) dt and ∫ Σ c^p dt.
     """
     model = problem.model
-    m, r = model.n_muscles, len(problem.reserves)
-    layout = Layout(m, r, problem.compliant)
+    r = len(problem.reserves)
+    layout = layout_of(problem)
     names = model.muscle_names
     lower = [mu.min_control for mu in model.muscles]
     upper = [mu.max_control for mu in model.muscles]
     states = [Variable(f"{n}/activation", lo, hi) for n, lo, hi in zip(names, lower, upper,
                                                                        strict=True)]
+    excitations = [Variable(f"{n}/excitation", lo, hi) for n, lo, hi in zip(names, lower, upper,
+                                                                            strict=True)]
     if problem.activation == "none":
         controls = [Variable(f"{n}/activation_rate", scale=ACTIVATION_RATE_SCALE) for n in names]
+    elif problem.smoothed:
+        controls = [Variable(f"{n}/excitation_rate", scale=EXCITATION_RATE_SCALE)
+                    for n in names]
     else:
-        controls = [Variable(f"{n}/excitation", lo, hi) for n, lo, hi in zip(names, lower, upper,
-                                                                             strict=True)]
+        controls = excitations
     if problem.compliant:
         states += [Variable(f"{n}/normalized_tendon_force", 0.0, 5.0) for n in names]
         controls += [Variable(f"{n}/normalized_tendon_force_derivative",
                               -TENDON_FORCE_DERIVATIVE_BOUND, TENDON_FORCE_DERIVATIVE_BOUND,
                               scale=TENDON_FORCE_DERIVATIVE_SCALE) for n in names]
+    if problem.smoothed:
+        states += excitations
     scales = np.ones(r) if reserve_scales is None else np.asarray(reserve_scales, dtype=float)
     for reserve, scale in zip(problem.reserves, scales, strict=True):
         controls.append(Variable(reserve.name, reserve.min_control, reserve.max_control,
                                  scale=float(max(scale, 1.0))))
     reserve_names = {reserve.name for reserve in problem.reserves}
     x, u, p, t = _symbols(layout.n_states, layout.n_controls)
-    activation, tendon_force, drive, derivative, reserves = layout.split(x, u)
-    rates = _activation_rates(problem, drive, activation)
-    xdot = casadi.vertcat(rates, derivative) if problem.compliant else rates
-    dynamics = casadi.Function("muscle_dynamics", [x, u, p, t], [xdot])
+    parts = layout.split(x, u)
+    activation, reserves = parts["activation"], parts["reserves"]
+    drive = parts["activation"] if problem.activation == "none" else parts["excitation"]
+    rates = (parts["drive"] if problem.activation == "none"
+             else _activation_rates(problem, parts["excitation"], activation))
+    xdot = [rates]
+    if problem.compliant:
+        xdot.append(parts["tendon_force_derivative"])
+    if problem.smoothed:
+        xdot.append(parts["drive"])  # ė, the control
+    dynamics = casadi.Function("muscle_dynamics", [x, u, p, t], [casadi.vertcat(*xdot)])
     interpolant = _interpolant(data.time, data.values)
     moments, balance = node_functions(problem, data)
     coordinate_labels = list(model.coordinate_names)
@@ -341,14 +392,17 @@ def optimal_control_problem(problem: DynamicInverseProblem, data: NodeData,
                                    _over_time(balance, interpolant, layout.n_states,
                                               layout.n_controls),
                                    labels=[f"equilibrium {n}" for n in names]))
-    effort = activation if (problem.criterion == "activation"
-                            or problem.activation == "none") else drive
+    effort = activation if problem.criterion == "activation" else drive
     goals = [IntegralGoal(f"muscle_{problem.criterion}",
                           casadi.Function("muscle_effort", [x, u, p, t],
                                           [_power(effort, problem.exponent)]))]
     if r:
         goals.append(IntegralGoal("reserves", casadi.Function(
             "reserve_effort", [x, u, p, t], [_power(reserves, problem.exponent)])))
+    if problem.smoothed:
+        goals.append(IntegralGoal("excitation_smoothing", casadi.Function(
+            "excitation_smoothing", [x, u, p, t], [casadi.sumsqr(parts["drive"])]),
+            problem.excitation_smoothing))
     # Controls whose Hermite–Simpson midpoint values are free (the engine's
     # ``derivative_controls``): the tendon force derivatives, and the reserves, which must
     # meet the pelvis residual forces at every grid point (interpolated at the midpoints they
@@ -357,7 +411,7 @@ def optimal_control_problem(problem: DynamicInverseProblem, data: NodeData,
     # free there, an excitation would gain a mode, +δ at mesh points and −δ/2 at midpoints,
     # that leaves every activation unchanged and that the objective hardly determines.
     derivative_controls = [c.name for c in controls
-                           if c.name.endswith("_derivative") or c.name in reserve_names]
+                           if c.name.endswith(("_derivative", "_rate")) or c.name in reserve_names]
     if problem.activation == "none":
         # Every grid point its own static problem: no control is interpolated at midpoints.
         derivative_controls = [c.name for c in controls]

@@ -19,8 +19,8 @@ import pandas as pd
 
 from staticdyn.errors import DataError
 from staticdyn.inverse.problem import (
+    DEFAULT_SMOOTHING,
     DynamicInverseProblem,
-    Layout,
     NodeData,
     default_time_constants,
     node_data,
@@ -32,8 +32,14 @@ from staticdyn.model.model import Model
 from staticdyn.motion import generalized_force_names
 from staticdyn.ocp import DynamicSolution, Guess, solve
 from staticdyn.ocp.schemes import collocation_grid, normalized_mesh
+from staticdyn.static.problem import StaticProblem
 from staticdyn.static.qp import solve_frames
-from staticdyn.static.solve import _moments_at_frames, assemble, load_reserves
+from staticdyn.static.solve import (
+    _moments_at_frames,
+    assemble,
+    load_reserves,
+    solve_static_problem,
+)
 
 #: Moco's usual mesh interval for MocoInverse, s.
 DEFAULT_MESH_INTERVAL = 0.02
@@ -155,13 +161,14 @@ def collocation_times(start: float, end: float, mesh_interval: float,
 def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                     moments: pd.DataFrame | str | Path | None = None, loads=None, *,
                     muscles: str = "flv", activation: str = "anderson_pandy",
-                    criterion: str = "excitation", exponent: float = 2, reserves=None,
+                    criterion: str | None = None, exponent: float = 2, reserves=None,
                     start: float | None = None, end: float | None = None,
                     lowpass: float | None = None,
                     mesh_interval: float = DEFAULT_MESH_INTERVAL,
-                    method: str = "hermite-simpson",
+                    method: str = "trapezoidal",
                     activation_time_constants: tuple[float, float] | None = None,
-                    tolerance: float = 1e-6, constraint_tolerance: float = 1e-6,
+                    excitation_smoothing: float | None = None,
+                    tolerance: float = 1e-4, constraint_tolerance: float = 1e-4,
                     max_iterations: int = 500, progress: bool = False,
                     ipopt_options: dict | None = None) -> DynamicInverseSolution:
     """Dynamic optimization of muscle forces on a prescribed motion (MocoInverse).
@@ -179,14 +186,23 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
     activation : ``anderson_pandy`` (A&P 2001 Eq. 2, 22 ms / 200 ms), ``de_groote`` (each
         muscle's time constants) or ``none`` (activation as the control: static optimization
         at every grid point).
-    criterion : ``excitation`` (∫ Σ e^p dt, as MocoInverse) or ``activation``.
+    criterion : ``excitation`` (∫ Σ e^p dt, as MocoInverse) or ``activation`` (∫ Σ a^p dt);
+        default ``excitation`` for ``de_groote`` (MocoInverse's formulation), ``activation``
+        otherwise: with A&P Eq. 2 an excitation criterion favours bursts of excitation
+        (u² is concave in ȧ where a > τ_rise/τ_fall), see :data:`DEFAULT_SMOOTHING`.
     exponent : p; reserves enter as ∫ Σ c^p dt.
     reserves : actuator .xml (e.g. CMC actuators), specs or ``{coordinate: optimal_force}``.
     start, end : time range (s); default the whole motion. lowpass : Hz.
     mesh_interval : s (the mesh has round((end − start)/mesh_interval) intervals).
-    method : ``hermite-simpson`` (Moco's default) or ``trapezoidal``.
+    method : ``trapezoidal`` (default: collocation points = mesh points; measured faster, with
+        fewer iterations, than Hermite–Simpson here) or ``hermite-simpson`` (Moco's default;
+        the moments are then met at the interval midpoints too).
     activation_time_constants : (rise, fall) s for every muscle, overriding the defaults.
-    tolerance, constraint_tolerance, max_iterations, ipopt_options : IPOPT's.
+    excitation_smoothing : λ of λ ∫ Σ ė² dt, s² (excitations become states); default
+        :data:`DEFAULT_SMOOTHING` for ``anderson_pandy``, 0 otherwise.
+    tolerance, constraint_tolerance, max_iterations, ipopt_options : IPOPT's (``tol`` and
+        ``dual_inf_tol``; ``constr_viol_tol`` and ``compl_inf_tol``: the moments are met to
+        ``constraint_tolerance`` N m).
     progress : show IPOPT's iterations on stderr.
 
     Returns
@@ -209,10 +225,15 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
             fall = np.full(model.n_muscles, float(activation_time_constants[1]))
     else:
         rise = fall = np.zeros(0)
+    if criterion is None:
+        criterion = "excitation" if activation == "de_groote" else "activation"
+    if excitation_smoothing is None:
+        excitation_smoothing = DEFAULT_SMOOTHING if activation == "anderson_pandy" else 0.0
     problem = DynamicInverseProblem(model, muscles=muscles, activation=activation,
                                     criterion=criterion, exponent=float(exponent),
                                     reserves=specs, activation_time_constants=tuple(rise),
-                                    deactivation_time_constants=tuple(fall))
+                                    deactivation_time_constants=tuple(fall),
+                                    excitation_smoothing=float(excitation_smoothing))
     probe = process_kinematics(model, coordinates, lowpass=lowpass, start=start, end=end)
     first, last = float(probe.time[0]), float(probe.time[-1])
     start = first if start is None else max(float(start), first)
@@ -230,27 +251,38 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                                  setup_started=started)
 
 
-def static_guess(problem: DynamicInverseProblem, data: NodeData) -> tuple[Guess, np.ndarray]:
-    """The initial guess from static optimization at the grid points (rigid-tendon FLV for
-    compliant tendons), and the reserve scales (their largest |control|, at least 1)."""
+def static_guess(problem: DynamicInverseProblem, data: NodeData, kinematics: Kinematics,
+                 target: np.ndarray) -> tuple[Guess, np.ndarray]:
+    """The initial guess from static optimization at the grid points, and the reserve scales
+    (their largest |control|, at least 1). Compliant tendons: static optimization with the
+    same (DeGroote) compliant muscles (:mod:`staticdyn.static.compliant`), whose tendon forces
+    meet the moments and nearly satisfy the fiber–tendon equilibrium; otherwise the same
+    per-frame QP as the dynamic problem's."""
     frames = data.frames
-    result = solve_frames(frames, exponent=problem.exponent,
-                          backend="daqp" if problem.exponent == 2 else "cvxpy")
+    backend = "daqp" if problem.exponent == 2 else "cvxpy"
     m = problem.model.n_muscles
-    activation = np.clip(result.x[:, :m], frames.lower[:m], frames.upper[:m])
-    reserves = result.x[:, m:]
-    time = data.time
-    states = [activation]
-    if problem.activation == "none":
-        controls = [np.gradient(activation, time, axis=0)]
+    if problem.compliant:
+        static = solve_static_problem(
+            StaticProblem(problem.model, muscles="flv-compliant", exponent=problem.exponent,
+                          reserves=problem.reserves), kinematics, target, backend=backend)
+        x = static.activations.to_numpy()
+        muscle_force = static.forces.to_numpy()[:, :m]
     else:
-        controls = [activation]
+        x = solve_frames(frames, exponent=problem.exponent, backend=backend).x
+        muscle_force = None
+    activation = np.clip(x[:, :m], frames.lower[:m], frames.upper[:m])
+    reserves = x[:, m:]
+    time = data.time
+    rate = np.gradient(activation, time, axis=0)
+    states, controls = [activation], [rate if problem.activation == "none" else activation]
     if problem.compliant:
         f0 = np.array([mu.max_isometric_force for mu in problem.model.muscles])
-        tendon_force = np.clip((activation * frames.force_per_activation
-                                + frames.passive_force) / f0, 0.0, 5.0)
+        tendon_force = np.clip(muscle_force / f0, 0.0, 5.0)
         states.append(tendon_force)
         controls.append(np.gradient(tendon_force, time, axis=0))
+    if problem.smoothed:
+        states.append(activation)  # excitation = activation
+        controls[0] = rate
     controls.append(reserves)
     scales = np.maximum(np.abs(reserves).max(axis=0, initial=0.0), 1.0)
     return Guess(time, np.hstack(states), np.hstack(controls)), scales
@@ -258,8 +290,8 @@ def static_guess(problem: DynamicInverseProblem, data: NodeData) -> tuple[Guess,
 
 def solve_dynamic_inverse(problem: DynamicInverseProblem, kinematics: Kinematics,
                           target: np.ndarray, mesh_intervals: int, *,
-                          method: str = "hermite-simpson", tolerance: float = 1e-6,
-                          constraint_tolerance: float = 1e-6, max_iterations: int = 500,
+                          method: str = "trapezoidal", tolerance: float = 1e-4,
+                          constraint_tolerance: float = 1e-4, max_iterations: int = 500,
                           progress: bool = False, ipopt_options: dict | None = None,
                           setup_started: float | None = None) -> DynamicInverseSolution:
     """Solve ``problem`` on ``kinematics`` (at the grid points of ``mesh_intervals`` uniform
@@ -267,7 +299,7 @@ def solve_dynamic_inverse(problem: DynamicInverseProblem, kinematics: Kinematics
     setup_started = wallclock.perf_counter() if setup_started is None else setup_started
     frames = assemble(problem.static_problem, kinematics, target)
     data = node_data(problem, frames)
-    guess, reserve_scales = static_guess(problem, data)
+    guess, reserve_scales = static_guess(problem, data, kinematics, target)
     ocp = optimal_control_problem(problem, data, guess, reserve_scales)
     setup = wallclock.perf_counter() - setup_started
     dynamic = solve(ocp, mesh_intervals, method, tolerance=tolerance,
@@ -280,12 +312,16 @@ def _solution(problem: DynamicInverseProblem, kinematics: Kinematics, target: np
               data: NodeData, dynamic: DynamicSolution, setup: float) -> DynamicInverseSolution:
     model = problem.model
     m, r = model.n_muscles, len(problem.reserves)
-    layout = Layout(m, r, problem.compliant)
     x = dynamic.states.to_numpy()
     u = dynamic.controls.to_numpy()
     activation = x[:, :m]
     reserves = u[:, u.shape[1] - r:] if r else np.zeros((len(x), 0))
-    excitation = activation if problem.activation == "none" else u[:, :m]
+    if problem.activation == "none":
+        excitation = activation
+    elif problem.smoothed:
+        excitation = x[:, x.shape[1] - m:]
+    else:
+        excitation = u[:, :m]
     frames = data.frames
     if problem.compliant:
         f0 = np.array([mu.max_isometric_force for mu in model.muscles])
@@ -298,9 +334,7 @@ def _solution(problem: DynamicInverseProblem, kinematics: Kinematics, target: np
     index = pd.Index(data.time, name="time")
     muscle_names = list(model.muscle_names)
     reserve_names = [spec.name for spec in problem.reserves]
-    force_names = [n for n, c in zip(generalized_force_names(model), model.coordinate_names,
-                                     strict=True)]
-    del layout
+    force_names = generalized_force_names(model)
     return DynamicInverseSolution(
         problem=problem,
         activations=pd.DataFrame(np.hstack([activation, reserves]),
