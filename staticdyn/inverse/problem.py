@@ -24,7 +24,7 @@ interpolant of time whose breakpoints are the grid points, so it is exact there.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import casadi
 import numpy as np
@@ -165,12 +165,29 @@ class NodeData:
         ``A_k`` (rigid) or of [R_k F0, B_k] (compliant).
     values : (n_grid, n_data) the interpolated data: nonzeros of the pattern, then b_k
         (rigid: T − R p; compliant: T), then (compliant) path lengths (m) and speeds (m/s).
+    functions : the (moment, equilibrium) functions of :func:`node_functions` once built.
     """
 
     time: np.ndarray
     frames: FrameData
     pattern: np.ndarray
     values: np.ndarray
+    functions: list = field(default_factory=list, repr=False, compare=False)
+
+
+def along_tendon(problem: DynamicInverseProblem, frames: FrameData) -> FrameData:
+    """``frames`` with the rigid-tendon force per unit activation of every muscle along the
+    tendon, F0 f_L f_V cos α. Static optimization takes OpenSim's
+    ``calcInextensibleTendonActiveFiberForce``, which for DeGrooteFregly2016 muscles is along
+    the fiber (no cos α); the muscle's force on the skeleton, which the dynamic problem needs,
+    is along the tendon, as Moco's ``MocoInverse`` computes it."""
+    if problem.muscles != "flv":
+        return frames
+    degroote = np.array([m.kind == "DeGrooteFregly2016Muscle" for m in problem.model.muscles])
+    if not degroote.any():
+        return frames
+    factor = np.where(degroote, frames.extras["cos_pennation"], 1.0)
+    return replace(frames, force_per_activation=frames.force_per_activation * factor)
 
 
 def node_data(problem: DynamicInverseProblem, frames: FrameData) -> NodeData:
@@ -256,7 +273,9 @@ def node_functions(problem: DynamicInverseProblem, data: NodeData
                    ) -> tuple[casadi.Function, casadi.Function | None]:
     """SX functions of (x, u, d) at one node, d the node data (n_data,): the moment residual
     Σ muscle + reserve moments − T (n_coordinates,) N m or N, and (compliant) the fiber–tendon
-    equilibrium residual (n_muscles,)."""
+    equilibrium residual (n_muscles,); built once per ``data``."""
+    if data.functions:
+        return tuple(data.functions)
     model = problem.model
     m, r = model.n_muscles, len(problem.reserves)
     layout = layout_of(problem)
@@ -281,7 +300,9 @@ def node_functions(problem: DynamicInverseProblem, data: NodeData
         # A_k [a; c] = b_k, the static-optimization constraint (A&P 2001 Eq. 13)
         moments = casadi.mtimes(matrix, casadi.vertcat(activation, reserves)) - rhs
         balance = None
-    return casadi.Function("moment_residual", [x, u, d], [moments]), balance
+    functions = (casadi.Function("moment_residual", [x, u, d], [moments]), balance)
+    data.functions[:] = functions
+    return functions
 
 
 def _equilibrium(problem: DynamicInverseProblem, activation, tendon_force, derivative,

@@ -10,6 +10,7 @@ optimization's solution at the same grid points.
 
 from __future__ import annotations
 
+import functools
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +23,7 @@ from staticdyn.inverse.problem import (
     DEFAULT_SMOOTHING,
     DynamicInverseProblem,
     NodeData,
+    along_tendon,
     default_time_constants,
     node_data,
     node_functions,
@@ -32,14 +34,9 @@ from staticdyn.model.model import Model
 from staticdyn.motion import generalized_force_names
 from staticdyn.ocp import DynamicSolution, Guess, solve
 from staticdyn.ocp.schemes import collocation_grid, normalized_mesh
-from staticdyn.static.problem import StaticProblem
+from staticdyn.static.compliant import iterate_compliant
 from staticdyn.static.qp import solve_frames
-from staticdyn.static.solve import (
-    _moments_at_frames,
-    assemble,
-    load_reserves,
-    solve_static_problem,
-)
+from staticdyn.static.solve import _moments_at_frames, assemble, load_reserves
 
 #: Moco's usual mesh interval for MocoInverse, s.
 DEFAULT_MESH_INTERVAL = 0.02
@@ -261,14 +258,16 @@ def static_guess(problem: DynamicInverseProblem, data: NodeData, kinematics: Kin
     frames = data.frames
     backend = "daqp" if problem.exponent == 2 else "cvxpy"
     m = problem.model.n_muscles
+    solve = functools.partial(solve_frames, exponent=problem.exponent, backend=backend)
     if problem.compliant:
-        static = solve_static_problem(
-            StaticProblem(problem.model, muscles="flv-compliant", exponent=problem.exponent,
-                          reserves=problem.reserves), kinematics, target, backend=backend)
-        x = static.activations.to_numpy()
-        muscle_force = static.forces.to_numpy()[:, :m]
+        # What solve_static_problem does for flv-compliant, on the frames assembled already.
+        compliant, result, _, _ = iterate_compliant(
+            frames, solve, problem.model, frames.extras["muscle_tendon_length"],
+            frames.extras["lengthening_speed"])
+        x = result.x
+        muscle_force = x[:, :m] * compliant.force_per_activation + compliant.passive_force
     else:
-        x = solve_frames(frames, exponent=problem.exponent, backend=backend).x
+        x = solve(frames).x
         muscle_force = None
     activation = np.clip(x[:, :m], frames.lower[:m], frames.upper[:m])
     reserves = x[:, m:]
@@ -297,7 +296,7 @@ def solve_dynamic_inverse(problem: DynamicInverseProblem, kinematics: Kinematics
     """Solve ``problem`` on ``kinematics`` (at the grid points of ``mesh_intervals`` uniform
     intervals of ``method``) for the joint moments ``target`` (n_grid, n_coordinates)."""
     setup_started = wallclock.perf_counter() if setup_started is None else setup_started
-    frames = assemble(problem.static_problem, kinematics, target)
+    frames = along_tendon(problem, assemble(problem.static_problem, kinematics, target))
     data = node_data(problem, frames)
     guess, reserve_scales = static_guess(problem, data, kinematics, target)
     ocp = optimal_control_problem(problem, data, guess, reserve_scales)
@@ -329,7 +328,7 @@ def _solution(problem: DynamicInverseProblem, kinematics: Kinematics, target: np
     else:
         muscle_force = activation * frames.force_per_activation + frames.passive_force
     optimal = np.array([spec.optimal_force for spec in problem.reserves])
-    moments, _ = node_functions(problem, data)
+    moments = data.functions[0] if data.functions else node_functions(problem, data)[0]
     residual = np.abs(np.asarray(moments.map(len(x))(x.T, u.T, data.values.T))).max(axis=0)
     index = pd.Index(data.time, name="time")
     muscle_names = list(model.muscle_names)
