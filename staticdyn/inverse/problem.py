@@ -5,15 +5,16 @@ The kinematics are prescribed, so the skeletal dynamics drop out: at every collo
 the muscle and reserve moments must equal the inverse-dynamics moments (A&P 2001 Eq. 13, as in
 static optimization), while the muscles now have states:
 
-- activation ``a`` (n_muscles), driven by the excitation ``e`` (a control) through A&P 2001
-  Eq. 2 (``activation="anderson_pandy"``) or De Groote 2016's tanh blend (``"de_groote"``);
+- activation ``a`` (n_muscles), driven by the excitation ``e`` (a control; with
+  ``excitation_smoothing`` a state whose rate is the control) through A&P 2001 Eq. 2
+  (``activation="anderson_pandy"``) or De Groote 2016's tanh blend (``"de_groote"``);
   ``activation="none"`` makes the activation its own control (its rate ȧ is the control, free
   at every grid point, so each grid point is an independent static problem: the identity behind
   A&P 2001's finding);
 - with ``muscles="flv-compliant"``, the normalized tendon force ``F̃_T`` (n_muscles) of De
   Groote 2016's implicit formulation: its derivative is a control and the fiber–tendon force
-  balance (a f_L f_V + f_PE + β ṽ) cos α − F̃_T = 0 (De Groote 2016 Eq. 5 with Eq. 1's fiber
-  velocity) a path constraint.
+  balance (a f_L f_V + f_PE + β ṽ) cos α − F̃_T = 0 (De Groote 2016 Eq. 1, implicit, the fiber
+  velocity from dF̃_T/dt) a path constraint.
 
 What depends on time only (moment arms, path lengths and speeds, force per unit activation for
 rigid tendons, reserve columns, joint moments) is computed once, numerically, at the grid points
@@ -321,7 +322,7 @@ def _equilibrium(problem: DynamicInverseProblem, activation, tendon_force, deriv
         fv = impl.force_velocity_multiplier(parameters, vm, activation[i])
         passive = (impl.passive_force_length_multiplier(parameters, lm)
                    + impl._damping(parameters) * vm)
-        # De Groote 2016 Eq. 5: (a f_L f_V + f_PE + β ṽ) cos α − F̃_T = 0
+        # De Groote 2016 Eq. 1 (implicit): (a f_L f_V + f_PE + β ṽ) cos α − F̃_T = 0
         residuals.append((activation[i] * fl * fv + passive) * cos_alpha - tendon_force[i])
     return casadi.vertcat(*residuals)
 
