@@ -64,6 +64,20 @@ def test_dynamic_inverse_contract_with_contact(trial_files, tmp_path):
         1:1 + excitations.shape[1] - 1])
 
 
+def test_moco_set_up_names_moco_inverse_formulation(trial_files, tmp_path):
+    """``--moco``: DeGroote activation dynamics, the excitation criterion, a reserve of
+    optimal force 1 on each of the 23 coordinates, rigid FLV muscles."""
+    out = tmp_path / "moco"
+    result = run("dynamic-inverse", *motion_arguments(trial_files), "--loads",
+                 str(trial_files["external_loads"]), "--moco", "--quiet", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["activation"] == "de_groote" and summary["criterion"] == "excitation"
+    assert summary["muscles"] == "flv" and len(summary["reserves"]) == 23
+    assert set(summary["objective_terms"]) == {"muscle_excitation", "reserves"}
+    assert summary["max_moment_residual"] <= 1e-3
+
+
 def _assert_clean_failure(result: subprocess.CompletedProcess, out: Path,
                           *fragments: str) -> None:
     assert result.returncode != 0

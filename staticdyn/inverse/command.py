@@ -47,6 +47,12 @@ def add_dynamic_inverse_parser(commands) -> None:
     p.add_argument("--exponent", type=float, default=2.0)
     p.add_argument("--reserves", type=Path, default=None,
                    help="OpenSim actuator .xml (reserves and residuals)")
+    p.add_argument("--moco", action="store_true",
+                   help="OpenSim Moco's usual MocoInverse set-up: DeGroote muscles, rigid "
+                        "tendons, passive fiber forces ignored, active force-length width x1.5, "
+                        "De Groote activation dynamics, excitation criterion, reserves of "
+                        "optimal force 1 on every coordinate unless --reserves; overrides "
+                        "--muscles, --activation, --criterion, --exponent")
     p.add_argument("--mesh-interval", type=float, default=0.02, help="s (default 0.02)")
     p.add_argument("--transcription", choices=("trapezoidal", "hermite-simpson"),
                    default="trapezoidal",
@@ -85,14 +91,22 @@ def command_dynamic_inverse(args: argparse.Namespace) -> int:
                         "reactions, which --moments does not carry")
     ipopt_options = ipopt_assignments(args.ipopt)
     model = load_model(args.model)
+    reserves = args.reserves
+    options = {"muscles": args.muscles, "activation": args.activation,
+               "criterion": args.criterion, "exponent": args.exponent,
+               "mesh_interval": args.mesh_interval}
+    if args.moco:
+        from staticdyn.inverse.moco import MOCO_INVERSE_OPTIONS, moco_inverse_model, moco_reserves
+
+        model = moco_inverse_model(model)
+        reserves = moco_reserves(model) if reserves is None else reserves
+        options = {**MOCO_INVERSE_OPTIONS, "mesh_interval": args.mesh_interval}
     started = wallclock.perf_counter()
     solution = dynamic_inverse(
-        model, args.coordinates, moments=args.moments, loads=args.loads,
-        muscles=args.muscles, activation=args.activation, criterion=args.criterion,
-        exponent=args.exponent, reserves=args.reserves, start=args.start, end=args.end,
-        lowpass=args.lowpass, mesh_interval=args.mesh_interval, method=args.transcription,
+        model, args.coordinates, moments=args.moments, loads=args.loads, reserves=reserves,
+        start=args.start, end=args.end, lowpass=args.lowpass, method=args.transcription,
         max_iterations=args.max_iterations, progress=not args.quiet,
-        ipopt_options=ipopt_options)
+        ipopt_options=ipopt_options, **options)
     contact = None
     if args.contact:
         from staticdyn.joint_contact import joint_contact_forces

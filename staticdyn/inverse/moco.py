@@ -5,7 +5,8 @@ Moco's examples (``exampleMocoInverse``) prepare the model with ``ModOpIgnoreTen
 ``ModOpReplaceMusclesWithDeGrooteFregly2016``, ``ModOpIgnorePassiveFiberForcesDGF``,
 ``ModOpScaleActiveFiberForceCurveWidthDGF(1.5)`` and ``ModOpAddReserves(1)``, minimize
 ∫ Σ (excitations² + reserve controls²) dt (``MocoControlGoal``) with DeGrooteFregly2016's
-activation dynamics at each muscle's own time constants, on a mesh interval of 0.02 s.
+activation dynamics at each muscle's own time constants and the initial activation equal to the
+initial excitation (``MocoInitialActivationGoal``), on a mesh interval of 0.02 s.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from staticdyn.model.model import Model
 #: ``dynamic_inverse`` options of Moco's formulation (with :func:`moco_inverse_model` and
 #: :func:`moco_reserves`).
 MOCO_INVERSE_OPTIONS = {"muscles": "flv", "activation": "de_groote", "criterion": "excitation",
-                        "exponent": 2.0, "mesh_interval": 0.02, "excitation_smoothing": 0.0}
+                        "exponent": 2.0, "mesh_interval": 0.02, "excitation_smoothing": 0.0,
+                        "initial_activation_from_excitation": True}
 #: ``ModOpScaleActiveFiberForceCurveWidthDGF`` of Moco's examples.
 ACTIVE_FORCE_WIDTH_SCALE = 1.5
 #: ``ModOpAddReserves`` optimal force of Moco's examples (N m or N).

@@ -38,7 +38,13 @@ from staticdyn.model.activation import (
     de_groote_activation_rate,
 )
 from staticdyn.model.model import Model
-from staticdyn.ocp import IntegralGoal, OptimalControlProblem, PathConstraint, Variable
+from staticdyn.ocp import (
+    EndpointConstraint,
+    IntegralGoal,
+    OptimalControlProblem,
+    PathConstraint,
+    Variable,
+)
 from staticdyn.ocp.problem import Guess
 from staticdyn.static.problem import FrameData, StaticProblem
 
@@ -82,6 +88,9 @@ class DynamicInverseProblem:
     exponent : p ≥ 1, also of the reserves' ∫ Σ c^p dt (as static optimization weights them).
     excitation_smoothing : λ ≥ 0, s²; > 0 makes the excitations states, their rates ė controls,
         and adds λ ∫ Σ ė² dt to the objective (see :data:`DEFAULT_SMOOTHING`).
+    initial_activation_from_excitation : constrain a(t0) = e(t0) (Moco's
+        ``MocoInitialActivationGoal``, which ``MocoInverse`` adds); otherwise the initial
+        activation is free within its bounds.
     reserves : reserve/residual actuator specs (as :class:`StaticProblem`).
     activation_time_constants : (n_muscles,) rise (A&P) or activation (De Groote) time
         constants, s.
@@ -97,6 +106,7 @@ class DynamicInverseProblem:
     activation_time_constants: tuple[float, ...] = ()
     deactivation_time_constants: tuple[float, ...] = ()
     excitation_smoothing: float = 0.0
+    initial_activation_from_excitation: bool = False
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("muscles", self.muscles, MUSCLE_MODELS),
@@ -437,8 +447,19 @@ def optimal_control_problem(problem: DynamicInverseProblem, data: NodeData,
     if problem.activation == "none":
         # Every grid point its own static problem: no control is interpolated at midpoints.
         derivative_controls = [c.name for c in controls]
+    endpoint = []
+    if problem.initial_activation_from_excitation and problem.activation != "none":
+        x0, xf = SX.sym("x0", layout.n_states), SX.sym("xf", layout.n_states)
+        u0, uf = SX.sym("u0", layout.n_controls), SX.sym("uf", layout.n_controls)
+        start = layout.split(x0, u0)
+        endpoint.append(EndpointConstraint(
+            "initial_activation", casadi.Function(
+                "initial_activation", [x0, xf, u0, uf, SX.sym("p", 0), SX.sym("t0"),
+                                       SX.sym("tf")],
+                [start["activation"] - start["excitation"]]),
+            labels=[f"{n}: a(t0) = e(t0)" for n in names]))
     return OptimalControlProblem(
         name="dynamic-inverse", states=states, controls=controls, parameters=(),
-        dynamics=dynamics, path_constraints=path, goals=goals,
+        dynamics=dynamics, path_constraints=path, goals=goals, endpoint_constraints=endpoint,
         initial_time=float(data.time[0]), final_time=float(data.time[-1]), guess=guess,
         derivative_controls=derivative_controls)

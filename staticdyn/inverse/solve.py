@@ -11,6 +11,7 @@ optimization's solution at the same grid points.
 from __future__ import annotations
 
 import functools
+import math
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -144,13 +145,14 @@ class DynamicInverseSolution:
 
 def collocation_times(start: float, end: float, mesh_interval: float,
                       method: str) -> tuple[int, np.ndarray]:
-    """(number of mesh intervals, (n_grid,) grid times, s) for a mesh of about
-    ``mesh_interval`` s between ``start`` and ``end``."""
+    """(number of mesh intervals, (n_grid,) grid times, s) for a uniform mesh of intervals of at
+    most ``mesh_interval`` s between ``start`` and ``end``."""
     if not mesh_interval > 0:
         raise DataError(f"mesh_interval must be > 0 s, got {mesh_interval}")
     if not end > start:
         raise DataError(f"end time {end:g} s must be after start time {start:g} s")
-    intervals = max(1, int(round((end - start) / mesh_interval)))
+    # Moco's count: the fewest intervals no longer than mesh_interval (55 for 1.09 s at 0.02 s).
+    intervals = max(1, math.ceil((end - start) / mesh_interval - 1e-9))
     grid, _, _ = collocation_grid(method, normalized_mesh(intervals))
     return intervals, start + grid * (end - start)
 
@@ -165,6 +167,7 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                     method: str = "trapezoidal",
                     activation_time_constants: tuple[float, float] | None = None,
                     excitation_smoothing: float | None = None,
+                    initial_activation_from_excitation: bool = False,
                     tolerance: float = 1e-4, constraint_tolerance: float = 1e-4,
                     max_iterations: int = 500, progress: bool = False,
                     ipopt_options: dict | None = None) -> DynamicInverseSolution:
@@ -190,13 +193,15 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
     exponent : p; reserves enter as ∫ Σ c^p dt.
     reserves : actuator .xml (e.g. CMC actuators), specs or ``{coordinate: optimal_force}``.
     start, end : time range (s); default the whole motion. lowpass : Hz.
-    mesh_interval : s (the mesh has round((end − start)/mesh_interval) intervals).
+    mesh_interval : s (the mesh has ceil((end − start)/mesh_interval) intervals, as Moco's).
     method : ``trapezoidal`` (default: collocation points = mesh points; measured faster, with
         fewer iterations, than Hermite–Simpson here) or ``hermite-simpson`` (Moco's default;
         the moments are then met at the interval midpoints too).
     activation_time_constants : (rise, fall) s for every muscle, overriding the defaults.
     excitation_smoothing : λ of λ ∫ Σ ė² dt, s² (excitations become states); default
         :data:`DEFAULT_SMOOTHING` for ``anderson_pandy``, 0 otherwise.
+    initial_activation_from_excitation : a(t0) = e(t0) (as MocoInverse); default the initial
+        activation is free.
     tolerance, constraint_tolerance, max_iterations, ipopt_options : IPOPT's (``tol`` and
         ``dual_inf_tol``; ``constr_viol_tol`` and ``compl_inf_tol``: the moments are met to
         ``constraint_tolerance`` N m).
@@ -230,7 +235,9 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                                     criterion=criterion, exponent=float(exponent),
                                     reserves=specs, activation_time_constants=tuple(rise),
                                     deactivation_time_constants=tuple(fall),
-                                    excitation_smoothing=float(excitation_smoothing))
+                                    excitation_smoothing=float(excitation_smoothing),
+                                    initial_activation_from_excitation=bool(
+                                        initial_activation_from_excitation))
     probe = process_kinematics(model, coordinates, lowpass=lowpass, start=start, end=end)
     first, last = float(probe.time[0]), float(probe.time[-1])
     start = first if start is None else max(float(start), first)
