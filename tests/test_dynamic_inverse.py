@@ -59,6 +59,30 @@ def static_at_nodes(solution, muscles: str):
                                 solution.target_moments.to_numpy(), backend="daqp")
 
 
+def test_kinematics_at_collocation_points_are_inverse_dynamics_spline(subject):
+    """``process_kinematics(times=)`` evaluates InverseDynamicsTool's quintic spline: at the
+    tool's own frames it gives the tool's q, q̇, q̈; between them, values inside the range."""
+    from staticdyn.inverse_dynamics import process_kinematics
+
+    model, trial = subject
+    frames = process_kinematics(model, trial.coordinates, lowpass=6, start=0.6, end=0.8)
+    # the tool's frames start at the last (resampled) frame at or before 0.6 s
+    start, end = float(frames.time[0]), float(frames.time[-1])
+    at = process_kinematics(model, trial.coordinates, lowpass=6, start=start, end=end,
+                            times=frames.time)
+    for name in ("q", "qd", "qdd"):
+        np.testing.assert_allclose(getattr(at, name), getattr(frames, name), rtol=0,
+                                   atol=1e-12)
+    between = process_kinematics(model, trial.coordinates, lowpass=6, start=start, end=end,
+                                 times=0.5 * (frames.time[1:] + frames.time[:-1]))
+    low = np.minimum(frames.q[1:], frames.q[:-1]) - 1e-3
+    high = np.maximum(frames.q[1:], frames.q[:-1]) + 1e-3
+    assert np.all((between.q >= low) & (between.q <= high))
+    with pytest.raises(DataError, match="outside"):
+        process_kinematics(model, trial.coordinates, lowpass=6, start=0.6, end=0.8,
+                           times=np.array([0.55, 0.7]))
+
+
 @pytest.mark.parametrize("muscles", ["ideal", "flv"])
 def test_instantaneous_activation_equals_static_optimization(subject, muscles):
     """Activation as the control (no activation dynamics), rigid tendons, the activation
