@@ -78,6 +78,20 @@ def test_moco_set_up_names_moco_inverse_formulation(trial_files, tmp_path):
     assert summary["max_moment_residual"] <= 1e-3
 
 
+def test_unconverged_solve_keeps_its_last_iterate_and_exits_4(trial_files, tmp_path):
+    """IPOPT stopped by --max-iterations: the files are written, the summary says so, exit 4."""
+    out = tmp_path / "di"
+    result = run("dynamic-inverse", *motion_arguments(trial_files), "--loads",
+                 str(trial_files["external_loads"]), "--max-iterations", "1", "--quiet",
+                 "--out", str(out))
+    assert result.returncode == 4, result.stderr
+    assert "did not converge" in result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] is False
+    assert summary["status"] == "Maximum_Iterations_Exceeded" and summary["iterations"] == 1
+    assert (out / "activations.sto").is_file()
+
+
 def _assert_clean_failure(result: subprocess.CompletedProcess, out: Path,
                           *fragments: str) -> None:
     assert result.returncode != 0
