@@ -384,6 +384,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=None, help="output directory")
     p.set_defaults(run=command_dynamic)
 
+    from staticdyn.inverse.command import add_dynamic_inverse_parser
+
+    add_dynamic_inverse_parser(commands)
+
     p = commands.add_parser(
         "animate", help="stick-figure strip and GIF animation of a solution or a motion",
         description="The motion as a stick figure: a PNG strip and a GIF animation with the "
