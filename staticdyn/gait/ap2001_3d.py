@@ -39,8 +39,9 @@ spheres, ligament torques on 13 axes):
   constraints, the tracking problem's IK + effort objective) first, from the guess: the
   tracking solution is not consistent with A&P Eq. 2's activation dynamics and compliant
   tendons, and from an infeasible start IPOPT's barrier pushed every activation to ≈ 0.5 (13 →
-  35 J/(kg m), measured with the exact Hessian and with L-BFGS); then Eq. 9 from its solution
-  (monotone barrier, μ₀ = 1e-4, L-BFGS, IPOPT's acceptable termination on L-BFGS's flat tail:
+  35 J/(kg m), measured with the exact Hessian and with L-BFGS); it ends at its first nearly
+  feasible iterate (:data:`FEASIBILITY_IPOPT`); then Eq. 9 from that point (monotone barrier,
+  μ₀ = 1e-4, L-BFGS, IPOPT's acceptable termination on L-BFGS's flat tail:
   :data:`PREDICTIVE_IPOPT`). Measured iterations and times: docs/ap2001_3d.md.
 """
 
@@ -344,14 +345,20 @@ PREDICTIVE_IPOPT = {"mu_strategy": "monotone", "mu_init": 1e-4,
 # feasible (violation ≤ 1e-4, the acceptance's bound), change the objective by ≤ 1e-5
 # relative and have a scaled NLP error ≤ 0.1 (complementarity: IPOPT's acceptable 1e-2; the
 # monotone barrier stays at μ₀ = 1e-4 under L-BFGS).
-#: Iterations each stage typically takes at 25 intervals (docs/ap2001_3d.md, 2026-12-20): the
+#: Iterations each stage typically takes at 25 intervals (docs/ap2001_3d.md, 2026-12-21): the
 #: progress display's estimate of the time left.
-EXPECTED_ITERATIONS = {"feasibility": 151, "predictive": 930}
+EXPECTED_ITERATIONS = {"feasibility": 60, "predictive": 410}
 #: Iteration limit of the feasibility stage.
 FEASIBILITY_MAX_ITERATIONS = 300
 #: IPOPT's optimality tolerance (tol, dual_inf_tol) of the feasibility stage (its constraint
 #: tolerance stays the problem's 1e-4): its point only has to be feasible and near the IK.
 FEASIBILITY_TOLERANCE = 1e-4
+#: The feasibility stage also ends (Solved_To_Acceptable_Level) at its first iterate with a
+#: scaled NLP error and dual infeasibility ≤ 1e-2 and a violation ≤ 1e-3: its tail oscillates
+#: (violation 1e-4 to 1e-2 from iteration ~55 to 151) and stage 2 replaces its objective;
+#: stage 2 took fewer iterations from that point too (docs/ap2001_3d.md, 2026-12-21).
+FEASIBILITY_IPOPT = {f"acceptable_{k}": v for k, v in (
+    ("tol", 1e-2), ("constr_viol_tol", 1e-3), ("dual_inf_tol", 1e-2), ("iter", 1))}
 
 
 def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
@@ -362,7 +369,8 @@ def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
        the given guess (the tracking solution): the tracking solution violates the fixed initial
        joint states (residual 498 N at t0 through the contact spheres), and from so
        infeasible a start IPOPT's barrier pushes every activation to about 0.5 while it
-       restores feasibility (measured: 13 → 35 J/(kg m), then stalls);
+       restores feasibility (measured: 13 → 35 J/(kg m), then stalls); it ends at its first
+       nearly feasible iterate (:data:`FEASIBILITY_IPOPT`);
     2. **predictive**: Eq. 9 from the stage-1 solution, :data:`PREDICTIVE_IPOPT`.
 
     The returned solution is stage 2's, with ``setup_seconds`` and ``solve_seconds`` both
@@ -387,7 +395,7 @@ def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
             first = GaitProblem.solve(feasibility.gait, mesh_intervals, guess=guess,
                                       max_iterations=FEASIBILITY_MAX_ITERATIONS,
                                       tolerance=FEASIBILITY_TOLERANCE,
-                                      **first_options)
+                                      ipopt_options=FEASIBILITY_IPOPT, **first_options)
             solution = GaitProblem.solve(self, mesh_intervals, guess=first.to_guess(),
                                          **options)
             statistics = dict(solution.solver_statistics or {})
