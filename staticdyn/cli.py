@@ -100,7 +100,6 @@ def command_muscle_analysis(args: argparse.Namespace) -> int:
 def command_static(args: argparse.Namespace) -> int:
     import time as wallclock
 
-    from staticdyn.atomic import atomic_write_json
     from staticdyn.errors import DataError
     from staticdyn.joint_contact import joint_contact_forces
     from staticdyn.static.solve import static_optimization
@@ -123,20 +122,9 @@ def command_static(args: argparse.Namespace) -> int:
     if args.contact:  # on the kinematics the solution was solved on (not processed again)
         contact = joint_contact_forces(model, solution.kinematics, solution.forces, args.loads,
                                        reserves=solution.problem.reserves)
-    with staged_directory(args.out) as staging:
-        solution.to_sto(staging)
-        summary = solution.summary()
-        if contact is not None:
-            from staticdyn.io.storage import write_storage
+    from staticdyn.io.muscle_outputs import write_muscle_outputs
 
-            forces_only = contact.reactions[[c for c in contact.reactions.columns
-                                             if c[-2:] in ("fx", "fy", "fz")]]
-            write_storage(forces_only.reset_index(), staging / "joint_contact.sto",
-                          in_degrees=False, name="Joint reaction forces")
-            summary["contact_peak_bw"] = {k: float(v) for k, v in
-                                          contact.fig7().max().items()}
-        summary["total_seconds"] = wallclock.perf_counter() - started
-        atomic_write_json(staging / "summary.json", summary)
+    write_muscle_outputs(args.out, solution, contact, started)
     print(f"wrote {args.out}: {solution.message}; solve {solution.solve_seconds * 1e3:.1f} ms "
           f"({solution.backend})")
     return 0 if solution.success else 3

@@ -75,7 +75,6 @@ def command_dynamic_inverse(args: argparse.Namespace) -> int:
 
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from staticdyn.atomic import atomic_write_json, staged_directory
     from staticdyn.errors import DataError
     from staticdyn.inverse.solve import dynamic_inverse
     from staticdyn.model.builtin import load_model
@@ -114,20 +113,9 @@ def command_dynamic_inverse(args: argparse.Namespace) -> int:
         contact = joint_contact_forces(solution.problem.model, solution.kinematics,
                                        solution.forces, args.loads,
                                        reserves=solution.problem.reserves)
-    with staged_directory(args.out) as staging:
-        solution.to_sto(staging)
-        summary = solution.summary()
-        if contact is not None:
-            from staticdyn.io.storage import write_storage
+    from staticdyn.io.muscle_outputs import write_muscle_outputs
 
-            forces_only = contact.reactions[[c for c in contact.reactions.columns
-                                             if c[-2:] in ("fx", "fy", "fz")]]
-            write_storage(forces_only.reset_index(), staging / "joint_contact.sto",
-                          in_degrees=False, name="Joint reaction forces")
-            summary["contact_peak_bw"] = {k: float(v) for k, v in
-                                          contact.fig7().max().items()}
-        summary["total_seconds"] = wallclock.perf_counter() - started
-        atomic_write_json(staging / "summary.json", summary)
+    write_muscle_outputs(args.out, solution, contact, started)
     print(f"wrote {args.out}: {solution.message}; max moment residual "
           f"{solution.moment_residual.max():.2e} N m")
     if not solution.success:
