@@ -100,18 +100,11 @@ def command_muscle_analysis(args: argparse.Namespace) -> int:
 def command_static(args: argparse.Namespace) -> int:
     import time as wallclock
 
-    from staticdyn.errors import DataError
+    from staticdyn.io.muscle_outputs import check_load_arguments
     from staticdyn.joint_contact import joint_contact_forces
     from staticdyn.static.solve import static_optimization
 
-    if args.loads is None and args.moments is None:
-        raise DataError("give --loads (ExternalLoads .xml, for inverse dynamics) or --moments "
-                        "(generalized forces .sto)")
-    if args.loads is not None and args.moments is not None:
-        raise DataError("give either --loads or --moments, not both")
-    if args.contact and args.loads is None:
-        raise DataError("--contact needs --loads: the joint reactions take the ground "
-                        "reactions, which --moments does not carry")
+    check_load_arguments(args.loads, args.moments, args.contact)
     model = _model(args.model)
     started = wallclock.perf_counter()
     solution = static_optimization(

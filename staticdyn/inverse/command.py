@@ -75,19 +75,12 @@ def command_dynamic_inverse(args: argparse.Namespace) -> int:
 
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from staticdyn.errors import DataError
     from staticdyn.inverse.solve import dynamic_inverse
+    from staticdyn.io.muscle_outputs import check_load_arguments
     from staticdyn.model.builtin import load_model
     from staticdyn.ocp.solve import ipopt_assignments
 
-    if args.loads is None and args.moments is None:
-        raise DataError("give --loads (ExternalLoads .xml, for inverse dynamics) or --moments "
-                        "(generalized forces .sto)")
-    if args.loads is not None and args.moments is not None:
-        raise DataError("give either --loads or --moments, not both")
-    if args.contact and args.loads is None:
-        raise DataError("--contact needs --loads: the joint reactions take the ground "
-                        "reactions, which --moments does not carry")
+    check_load_arguments(args.loads, args.moments, args.contact)
     ipopt_options = ipopt_assignments(args.ipopt)
     model = load_model(args.model)
     reserves = args.reserves

@@ -1,13 +1,29 @@
-"""The files ``staticdyn static`` and ``staticdyn dynamic-inverse`` write for a muscle solution:
-its tables (``solution.to_sto``), ``joint_contact.sto`` with ``--contact``, and
-``summary.json``, all into the output directory at once (:func:`staticdyn.atomic.staged_directory`:
-nothing is left behind on an error)."""
+"""What ``staticdyn static`` and ``staticdyn dynamic-inverse`` share for a muscle solution: the
+check of their ``--loads`` / ``--moments`` / ``--contact`` arguments, and the files they write
+(its tables, ``joint_contact.sto`` with ``--contact``, ``summary.json``), all into the output
+directory at once (:func:`staticdyn.atomic.staged_directory`: nothing is left behind on an
+error)."""
 
 from __future__ import annotations
 
 import time as wallclock
 from pathlib import Path
 from typing import Any
+
+
+def check_load_arguments(loads: Any, moments: Any, contact: bool) -> None:
+    """Refuse the ``--loads`` / ``--moments`` / ``--contact`` combinations a muscle command
+    cannot use (:class:`staticdyn.errors.DataError`, one readable line)."""
+    from staticdyn.errors import DataError
+
+    if loads is None and moments is None:
+        raise DataError("give --loads (ExternalLoads .xml, for inverse dynamics) or --moments "
+                        "(generalized forces .sto)")
+    if loads is not None and moments is not None:
+        raise DataError("give either --loads or --moments, not both")
+    if contact and loads is None:
+        raise DataError("--contact needs --loads: the joint reactions take the ground "
+                        "reactions, which --moments does not carry")
 
 
 def write_muscle_outputs(out: str | Path, solution: Any, contact: Any | None,
