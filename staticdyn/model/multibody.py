@@ -21,6 +21,8 @@ import casadi
 import numpy as np
 
 from staticdyn.errors import UnsupportedModelError
+from staticdyn.model.evaluation import evaluate_frames as evaluate_frames  # re-exported
+from staticdyn.model.evaluation import register
 from staticdyn.model.functions import evaluate
 from staticdyn.model.model import GROUND, Joint, Model
 
@@ -298,16 +300,38 @@ def build_symbolic(model: Model) -> Symbolic:
 _CACHE: dict[int, tuple[Model, dict[str, Any]]] = {}
 
 
-def cached(model: Model, key: str, build) -> Any:
-    """Per-model cache of built functions (models are immutable)."""
+def cached(model: Model, key: str, build, *, persist: bool = False) -> Any:
+    """Per-model cache of built functions (models are immutable).
+
+    With ``persist`` (a ``casadi.Function``), the function is also kept in the disk cache
+    (:mod:`staticdyn.cache`, keyed by the model's content, ``key`` and the code version):
+    loaded from there when another process built it, saved there when built here, and
+    registered for compiled evaluation (:mod:`staticdyn.model.evaluation`).
+    """
     entry = _CACHE.get(id(model))
     if entry is None or entry[0] is not model:
         entry = (model, {})
         _CACHE[id(model)] = entry
     store = entry[1]
     if key not in store:
-        store[key] = build()
+        store[key] = _persisted(model, key, build) if persist else build()
     return store[key]
+
+
+def _persisted(model: Model, key: str, build) -> casadi.Function:
+    """``build()`` through the disk cache."""
+    from staticdyn import cache
+
+    if not cache.cache_enabled():
+        return build()
+    digest = cached(model, "content_digest", lambda: cache.model_digest(model))
+    entry_key = cache.entry_key(digest, key)
+    function = cache.load_function(entry_key)
+    if function is None:
+        function = build()
+        cache.save_function(entry_key, function)
+    register(function, entry_key)
+    return function
 
 
 def symbolic(model: Model) -> Symbolic:
@@ -332,7 +356,7 @@ def forward_kinematics_function(model: Model) -> casadi.Function:
         total = sum(model.body(b).mass * s.com[b] for b in names) / model.total_mass
         return casadi.Function("forward_kinematics", [s.q], [origin, rotation, com, total],
                                ["q"], ["origin", "rotation", "com", "model_com"])
-    return cached(model, "forward_kinematics", build)
+    return cached(model, "forward_kinematics", build, persist=True)
 
 
 def _body_motion(model: Model):
@@ -482,7 +506,7 @@ def inverse_dynamics_function(model: Model, load_bodies: tuple[str, ...] = ()) -
         tau = generalized_forces_from_transmitted(model, transmitted)
         return casadi.Function("inverse_dynamics", [s.q, s.qd, s.qdd, force, point, torque],
                                [tau], ["q", "qd", "qdd", "force", "point", "torque"], ["tau"])
-    return cached(model, f"inverse_dynamics:{','.join(load_bodies)}", build)
+    return cached(model, f"inverse_dynamics:{','.join(load_bodies)}", build, persist=True)
 
 
 def mass_matrix_function(model: Model) -> casadi.Function:
@@ -495,45 +519,3 @@ def mass_matrix_function(model: Model) -> casadi.Function:
                                    SX.zeros(2 * model.n_coordinates))
         return casadi.Function("mass_matrix", [s.q], [matrix], ["q"], ["M"])
     return cached(model, "mass_matrix", build)
-
-
-def _dense(value) -> np.ndarray:
-    """A CasADi DM as a dense NumPy array (``DM.full`` is the fastest conversion here)."""
-    return value.full() if hasattr(value, "full") else np.asarray(value, dtype=float)
-
-
-def evaluate_frames(function: casadi.Function, *arrays: Any) -> list[np.ndarray]:
-    """Evaluate ``function`` over frames with ``Function.map``.
-
-    Parameters
-    ----------
-    function : a casadi.Function whose inputs and outputs are column vectors.
-    arrays : one per input, each (n_frames, input_size) (or (input_size,) to broadcast).
-
-    Returns
-    -------
-    list of (n_frames, output_size) arrays, one per output (matrix outputs flattened column by
-    column, CasADi's order).
-    """
-    n_frames = max((np.atleast_2d(a).shape[0] for a in arrays if np.ndim(a) == 2), default=1)
-    columns = []
-    for i, array in enumerate(arrays):
-        array = np.asarray(array, dtype=float)
-        size = function.size1_in(i)
-        if array.ndim == 1:
-            array = np.broadcast_to(array, (n_frames, size)) if size else np.zeros((n_frames, 0))
-        if array.shape != (n_frames, size):
-            raise ValueError(f"input {function.name_in(i)!r}: expected shape "
-                             f"({n_frames}, {size}), got {array.shape}")
-        columns.append(array.T)
-    mapped = function.map(n_frames, "serial")
-    results = mapped(*columns)
-    if not isinstance(results, tuple | list):
-        results = [results]
-    outputs = []
-    for i, r in enumerate(results):
-        rows, cols = function.size1_out(i), function.size2_out(i)
-        # frames are concatenated horizontally; flatten each frame column-major (CasADi's order)
-        block = _dense(r).reshape(rows, n_frames, cols).transpose(1, 2, 0)
-        outputs.append(block.reshape(n_frames, rows * cols))
-    return outputs

@@ -13,6 +13,7 @@ from __future__ import annotations
 import casadi
 import numpy as np
 
+from staticdyn.model.evaluation import evaluate_frames
 from staticdyn.model.functions import evaluate
 from staticdyn.model.model import Model, Muscle, PathPoint
 from staticdyn.model.multibody import cached, symbolic
@@ -97,7 +98,7 @@ def path_function(model: Model, smoothing: float | None = None) -> casadi.Functi
             "muscle_paths", [s.q, s.qd],
             [lengths, -jacobian, casadi.mtimes(jacobian, s.qd)],
             ["q", "qd"], ["length", "moment_arms", "lengthening_speed"])
-    return cached(model, f"paths:{smoothing}", build)
+    return cached(model, f"paths:{smoothing}", build, persist=True)
 
 
 def muscle_paths(model: Model, q: np.ndarray, qd: np.ndarray | None = None,
@@ -116,15 +117,11 @@ def muscle_paths(model: Model, q: np.ndarray, qd: np.ndarray | None = None,
     """
     q = np.atleast_2d(np.asarray(q, dtype=float))
     qd = np.zeros_like(q) if qd is None else np.atleast_2d(np.asarray(qd, dtype=float))
-    function = path_function(model, smoothing)
-    n_frames = q.shape[0]
-    mapped = function.map(n_frames, "serial")
-    length, moment_arms, speed = mapped(q.T, qd.T)
-    n_muscles = model.n_muscles
-    # map concatenates frames horizontally: (n_muscles, n_frames * n_coordinates)
-    moment_arms = moment_arms.full().reshape(n_muscles, n_frames, model.n_coordinates)
+    length, moment_arms, speed = evaluate_frames(path_function(model, smoothing), q, qd)
+    # each frame's (n_muscles, n_coordinates) moment arms come column by column
+    moment_arms = moment_arms.reshape(q.shape[0], model.n_coordinates, model.n_muscles)
     return {
-        "length": length.full().T,
-        "moment_arms": np.transpose(moment_arms, (1, 0, 2)),
-        "lengthening_speed": speed.full().T,
+        "length": length,
+        "moment_arms": np.transpose(moment_arms, (0, 2, 1)),
+        "lengthening_speed": speed,
     }

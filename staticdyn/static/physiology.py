@@ -14,6 +14,7 @@ import casadi
 import numpy as np
 
 from staticdyn.errors import DataError
+from staticdyn.model.evaluation import evaluate_frames
 from staticdyn.model.multibody import cached
 from staticdyn.model.muscles import (
     parameters_from_opensim,
@@ -48,9 +49,8 @@ def muscle_force_factors(problem: StaticProblem, length: np.ndarray,
     # "flv-compliant" starts from the rigid-tendon FLV factors; staticdyn.static.compliant
     # then iterates the fiber equilibrium.
     function = _flv_function(model, problem.passive_forces)
-    outputs = function.map(n_frames, "serial")(length.T, speed.T)
-    per_activation, passive, fiber_length, fiber_velocity, cos_pennation = (
-        np.asarray(v).T for v in outputs)
+    per_activation, passive, fiber_length, fiber_velocity, cos_pennation = evaluate_frames(
+        function, length, speed)
     return {"force_per_activation": per_activation, "passive_force": passive,
             "normalized_fiber_length": fiber_length, "normalized_fiber_velocity": fiber_velocity,
             "cos_pennation": cos_pennation}
@@ -80,4 +80,4 @@ def _flv_function(model, passive_forces: bool) -> casadi.Function:
                 column.append(value)
         return casadi.Function("flv_factors", [length, speed],
                                [casadi.vertcat(*c) for c in columns])
-    return cached(model, f"flv_factors:{passive_forces}", build)
+    return cached(model, f"flv_factors:{passive_forces}", build, persist=True)

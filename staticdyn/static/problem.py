@@ -154,7 +154,7 @@ def body_load_jacobian_function(model: Model, bodies: tuple[str, ...]):
         jacobian = casadi.substitute(jacobian, casadi.vertcat(s.qd, s.qdd, force, torque),
                                      casadi.SX.zeros(2 * model.n_coordinates + 6 * k))
         return casadi.Function("body_load_jacobian", [s.q, point], [jacobian])
-    return cached(model, f"body_load_jacobian:{','.join(bodies)}", build)
+    return cached(model, f"body_load_jacobian:{','.join(bodies)}", build, persist=True)
 
 
 def reserve_generalized_forces(model: Model, reserves: tuple, q: np.ndarray) -> np.ndarray:
