@@ -29,6 +29,7 @@ from staticdyn.model.multibody import (
 from staticdyn.motion import (
     check_time_range,
     coordinate_matrix,
+    file_values,
     generalized_force_names,
     load_coordinates,
 )
@@ -90,11 +91,7 @@ def process_kinematics(model: Model, coordinates: pd.DataFrame | str | Path, *,
                         "quintic splines of q̇ and q̈")
     in_degrees = bool(table.attrs.get("in_degrees"))
     # Filter in the file's units, then convert degrees, as OpenSim does.
-    values = np.column_stack([
-        table[c.name].to_numpy(dtype=float) if c.name in table.columns
-        else np.full(len(table), np.rad2deg(c.default_value) if in_degrees and c.is_rotational
-                     else c.default_value)
-        for c in model.coordinates])
+    values = file_values(model, table)
     scale = np.array([np.pi / 180 if in_degrees and c.is_rotational else 1.0
                       for c in model.coordinates])
     if times is not None:
@@ -138,31 +135,41 @@ def external_load_arrays(model: Model, loads: ExternalLoads, time: np.ndarray,
         i = names.index(body)
         return origin[:, 3 * i:3 * i + 3]
 
-    bodies, forces, points, torques = [], [], [], []
     for force in loads.forces:
-        body = force.applied_to_body
-        for frame_name in (body, force.force_expressed_in_body, force.point_expressed_in_body):
+        for frame_name in (force.applied_to_body, force.force_expressed_in_body,
+                           force.point_expressed_in_body):
             if frame_name != GROUND and frame_name not in names:
                 raise DataError(f"{source}: ExternalForce {force.name!r} names body "
                                 f"{frame_name!r}, which model {model.name!r} lacks")
+    if not loads.forces:
+        empty = np.zeros((len(time), 0))
+        return (), empty, empty, empty
+    # every force, torque and point column interpolated at once (the same spline per column)
+    identifiers = [identifier for force in loads.forces for identifier, used in (
+        (force.force_identifier, force.applies_force),
+        (force.torque_identifier, force.applies_torque),
+        (force.point_identifier, force.specifies_point)) if used]
+    sampled = interpolate_external_loads(data_time, loads.stacked(identifiers), time)
+    columns = {identifier: sampled[:, 3 * i:3 * i + 3] for i, identifier in
+               enumerate(identifiers)}
+    zero = np.zeros((len(time), 3))
+    bodies, forces, points, torques = [], [], [], []
+    for force in loads.forces:
         rotation_force = frame_rotation(force.force_expressed_in_body)
-        f = interpolate_external_loads(data_time, loads.force(force.name), time)
-        t = interpolate_external_loads(data_time, loads.torque(force.name), time)
+        f = columns[force.force_identifier] if force.applies_force else zero
+        t = columns[force.torque_identifier] if force.applies_torque else zero
         f = np.einsum("nij,nj->ni", rotation_force, f)
         t = np.einsum("nij,nj->ni", rotation_force, t)
         if force.specifies_point:
-            p = interpolate_external_loads(data_time, loads.point(force.name), time)
             p = frame_origin(force.point_expressed_in_body) + np.einsum(
-                "nij,nj->ni", frame_rotation(force.point_expressed_in_body), p)
+                "nij,nj->ni", frame_rotation(force.point_expressed_in_body),
+                columns[force.point_identifier])
         else:
-            p = frame_origin(body)
-        bodies.append(body)
+            p = frame_origin(force.applied_to_body)
+        bodies.append(force.applied_to_body)
         forces.append(f)
         points.append(p)
         torques.append(t)
-    if not bodies:
-        empty = np.zeros((len(time), 0))
-        return (), empty, empty, empty
     return tuple(bodies), np.hstack(forces), np.hstack(points), np.hstack(torques)
 
 

@@ -43,6 +43,22 @@ def load_coordinates(coordinates: pd.DataFrame | str | Path) -> pd.DataFrame:
     return normalize_coordinate_columns(coordinates)
 
 
+def file_values(model: Model, table: pd.DataFrame) -> np.ndarray:
+    """(n_frames, n_coordinates) the table's coordinate columns in model order, in the file's
+    units (degrees stay degrees); a coordinate the table lacks takes its default value (in
+    degrees when the table is), read in one table lookup."""
+    in_degrees = bool(table.attrs.get("in_degrees"))
+    present = [c.name for c in model.coordinates if c.name in table.columns]
+    values = np.empty((len(table), model.n_coordinates))
+    index = [i for i, c in enumerate(model.coordinates) if c.name in table.columns]
+    values[:, index] = table[present].to_numpy(dtype=float)
+    for i, c in enumerate(model.coordinates):
+        if c.name not in table.columns:
+            values[:, i] = (np.rad2deg(c.default_value) if in_degrees and c.is_rotational
+                            else c.default_value)
+    return values
+
+
 def coordinate_matrix(model: Model, table: pd.DataFrame, *, fill_missing: bool = False,
                       source: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Time (n_frames,) s and coordinates (n_frames, n_coordinates) in SI units, model order.
@@ -78,19 +94,18 @@ def coordinate_matrix(model: Model, table: pd.DataFrame, *, fill_missing: bool =
         raise DataError(f"{source}: model {model.name!r} coordinates missing from the motion: "
                         f"{', '.join(missing)}")
     time = table["time"].to_numpy(dtype=float)
-    q = np.empty((len(table), model.n_coordinates))
+    values = file_values(model, table)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        column = int(np.argmax(bad.any(axis=0)))
+        raise DataError(f"{source}: column {model.coordinate_names[column]!r} has NaN/inf at "
+                        f"time {time[bad[:, column].argmax()]:g} s")
+    q = values.copy()
     for i, coordinate in enumerate(model.coordinates):
-        if coordinate.name in table.columns:
-            values = table[coordinate.name].to_numpy(dtype=float)
-            bad = ~np.isfinite(values)
-            if bad.any():
-                raise DataError(f"{source}: column {coordinate.name!r} has NaN/inf at "
-                                f"time {time[bad.argmax()]:g} s")
-            if in_degrees and coordinate.is_rotational:
-                values = np.deg2rad(values)
-            q[:, i] = values
-        else:
+        if coordinate.name not in table.columns:
             q[:, i] = coordinate.default_value
+        elif in_degrees and coordinate.is_rotational:
+            q[:, i] = np.deg2rad(values[:, i])
     if len(time) > 1 and np.any(np.diff(time) <= 0):
         raise DataError(f"{source}: time is not strictly increasing at row "
                         f"{int(np.argmax(np.diff(time) <= 0)) + 1}")

@@ -193,8 +193,14 @@ class ExternalLoads:
         raise DataError(f"{self.source or 'ExternalLoads'}: no ExternalForce {name!r}; "
                         f"available: {list(self.names)}")
 
+    def stacked(self, identifiers: list[str] | tuple[str, ...]) -> np.ndarray:
+        """(n_rows, 3 k): the x, y, z columns of each of the k ``identifiers``, side by side
+        (one table lookup for all)."""
+        return self.data[[identifier + axis for identifier in identifiers
+                          for axis in _AXES]].to_numpy(dtype=np.float64)
+
     def _columns(self, identifier: str) -> np.ndarray:
-        return self.data[[identifier + axis for axis in _AXES]].to_numpy(dtype=np.float64)
+        return self.stacked([identifier])
 
     def force(self, name: str) -> np.ndarray:
         """(n_rows, 3) N, force in ``force_expressed_in_body``; zeros if it applies none."""

@@ -7,7 +7,7 @@ import math
 import warnings
 
 import numpy as np
-from scipy.signal import lfilter, lfiltic
+from scipy.signal import lfilter
 
 from staticdyn.errors import DataError
 from staticdyn.signal.samples import SIMTK_EPS, _as_2d, _check_time
@@ -106,11 +106,29 @@ def _iir_pass(a: np.ndarray, b: np.ndarray, x: np.ndarray, exact: bool) -> np.nd
         for i in range(3, x.shape[0]):
             y[i] = forcing[i - 3] - b[1] * y[i - 1] - b[2] * y[i - 2] - b[3] * y[i - 3]
         return y
-    zi = np.empty((3, x.shape[1]))
-    for j in range(x.shape[1]):
-        zi[:, j] = lfiltic(a, b, y=y[2::-1, j], x=x[2::-1, j])
+    zi = _initial_state(a, b, y[2::-1], x[2::-1])
     y[3:], _ = lfilter(a, b, x[3:], axis=0, zi=zi)
     return y
+
+
+def _initial_state(numerator: np.ndarray, denominator: np.ndarray, outputs: np.ndarray,
+                   inputs: np.ndarray) -> np.ndarray:
+    """``scipy.signal.lfiltic(numerator, denominator, y, x)`` for every column at once.
+
+    ``outputs``, ``inputs`` : (3, m) past outputs and inputs, newest first. Returns the (3, m)
+    state of ``lfilter``'s transposed direct form. Same arithmetic as ``lfiltic`` column by
+    column (each sum over one contiguous row, in its order; ``denominator[0]`` is 1), without
+    its per-call overhead.
+    """
+    past_outputs = np.ascontiguousarray(outputs.T)
+    past_inputs = np.ascontiguousarray(inputs.T)
+    m_order, n_order = numerator.size - 1, denominator.size - 1
+    state = np.zeros((max(m_order, n_order), past_outputs.shape[0]))
+    for m in range(m_order):
+        state[m] = np.sum(numerator[m + 1:] * past_inputs[:, :m_order - m], axis=1)
+    for m in range(n_order):
+        state[m] -= np.sum(denominator[m + 1:] * past_outputs[:, :n_order - m], axis=1)
+    return state
 
 
 def lowpass_iir(values: np.ndarray, dt: float, cutoff_frequency: float, *,
