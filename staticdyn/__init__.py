@@ -15,20 +15,70 @@ Public names never shadow a subpackage or module: ``staticdyn.compare`` is the c
 subpackage (its functions are ``compare_solutions`` and ``comparison_report``).
 """
 
-from staticdyn.compare import compare_solutions, comparison_report
-from staticdyn.errors import DataError, FileFormatError, StaticdynError, UnsupportedModelError
-from staticdyn.inverse.solve import DynamicInverseSolution, dynamic_inverse
-from staticdyn.inverse_dynamics import inverse_dynamics, process_kinematics
-from staticdyn.io.external_loads import read_external_loads
-from staticdyn.io.storage import read_storage, write_storage
-from staticdyn.io.trials import list_trials, load_trial
-from staticdyn.joint_contact import joint_contact_forces
-from staticdyn.model.builtin import list_models, load_model
-from staticdyn.model.model import Model
-from staticdyn.model.osim import read_osim, write_osim
-from staticdyn.muscle_analysis import muscle_analysis
-from staticdyn.static.problem import StaticProblem
-from staticdyn.static.solve import StaticSolution, static_optimization
+import importlib
+import sys
+import types
+
+#: Public name → the module defining it. Imported on first use (PEP 562), so that
+#: ``import staticdyn`` and a command costs only what it uses (the comparison report's
+#: matplotlib, CVXPY, the dynamic optimization are not imported by ``staticdyn static``).
+_EXPORTS = {
+    "compare_solutions": "staticdyn.compare",
+    "comparison_report": "staticdyn.compare",
+    "DataError": "staticdyn.errors",
+    "FileFormatError": "staticdyn.errors",
+    "StaticdynError": "staticdyn.errors",
+    "UnsupportedModelError": "staticdyn.errors",
+    "DynamicInverseSolution": "staticdyn.inverse.solve",
+    "dynamic_inverse": "staticdyn.inverse.solve",
+    "inverse_dynamics": "staticdyn.inverse_dynamics",
+    "process_kinematics": "staticdyn.inverse_dynamics",
+    "read_external_loads": "staticdyn.io.external_loads",
+    "read_storage": "staticdyn.io.storage",
+    "write_storage": "staticdyn.io.storage",
+    "list_trials": "staticdyn.io.trials",
+    "load_trial": "staticdyn.io.trials",
+    "joint_contact_forces": "staticdyn.joint_contact",
+    "list_models": "staticdyn.model.builtin",
+    "load_model": "staticdyn.model.builtin",
+    "Model": "staticdyn.model.model",
+    "read_osim": "staticdyn.model.osim",
+    "write_osim": "staticdyn.model.osim",
+    "muscle_analysis": "staticdyn.muscle_analysis",
+    "StaticProblem": "staticdyn.static.problem",
+    "StaticSolution": "staticdyn.static.solve",
+    "static_optimization": "staticdyn.static.solve",
+}
+#: Modules whose main function is exported under the module's own name.
+_FUNCTION_NAMED_LIKE_MODULE = ("inverse_dynamics", "muscle_analysis")
+
+
+def __getattr__(name: str):
+    """Import a public name's module when the name is first used."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'staticdyn' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
+
+class _Package(types.ModuleType):
+    """``staticdyn`` itself: importing ``staticdyn.inverse_dynamics`` (the module) binds it as
+    the package's attribute, over the function ``staticdyn.inverse_dynamics``; here the
+    function stays bound instead, whichever is imported first."""
+
+    def __setattr__(self, name: str, value) -> None:
+        if name in _FUNCTION_NAMED_LIKE_MODULE and isinstance(value, types.ModuleType):
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 __version__ = "0.1.0"
 

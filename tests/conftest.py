@@ -4,14 +4,29 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+
 import pytest
 from opensim_reference import opensim_required, skip_without_opensim
+
+# The tests never touch the user's cache (~/.cache/staticdyn): one temporary cache for the
+# session (its subprocesses included), and no compiler runs unless a test asks for them
+# (tests/test_cache.py). Set in the environment before the tests import staticdyn.
+_SESSION_CACHE = tempfile.mkdtemp(prefix="staticdyn-test-cache-")
+os.environ["STATICDYN_CACHE_DIR"] = _SESSION_CACHE
+os.environ.setdefault("STATICDYN_COMPILE", "off")
 
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "opensim: needs OpenSim 4.6 (skipped without it; failed without it when "
                    "STATICDYN_REQUIRE_OPENSIM=1)")
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    shutil.rmtree(_SESSION_CACHE, ignore_errors=True)
 
 
 @pytest.hookimpl(tryfirst=True)

@@ -124,8 +124,14 @@ class FrameData:
 
     def constraint_matrices(self) -> np.ndarray:
         """(n_frames, n_coordinates, n_variables): A_k = [R_k diag(f_k), B_k]."""
-        muscle_part = self.moment_arms * self.force_per_activation[:, None, :]
-        return np.concatenate([muscle_part, self.reserve_columns], axis=2)
+        n_muscles = self.force_per_activation.shape[1]
+        matrices = np.empty(self.moment_arms.shape[:2] + (n_muscles
+                                                          + self.reserve_columns.shape[2],))
+        # written in place: no second copy of the muscle part (10 000 frames: 100 MB)
+        np.multiply(self.moment_arms, self.force_per_activation[:, None, :],
+                    out=matrices[:, :, :n_muscles])
+        matrices[:, :, n_muscles:] = self.reserve_columns
+        return matrices
 
     def right_hand_sides(self) -> np.ndarray:
         """(n_frames, n_coordinates): b_k = T_k − R_k p_k."""

@@ -11,7 +11,7 @@ __all__ = ["add_jump_parser", "command_jump"]
 
 def add_jump_parser(scenarios) -> None:
     """Add the ``jump`` subcommand to the ``scenario`` command's subparsers."""
-    from staticdyn.scenarios.jump.problem import (
+    from staticdyn.scenarios.jump.spec import (
         DEFAULT_GUESSES,
         DEFAULT_MESH_INTERVALS,
         EXCITATIONS,

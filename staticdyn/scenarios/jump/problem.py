@@ -30,19 +30,16 @@ from staticdyn.ocp import (
 )
 from staticdyn.scenarios.jump.model import COORDINATES, JumpModel
 from staticdyn.scenarios.jump.simulate import Simulation
+from staticdyn.scenarios.jump.spec import (  # noqa: F401  (re-exported: the CLI's choices)
+    DEFAULT_GUESSES,
+    DEFAULT_MESH_INTERVALS,
+    EXCITATIONS,
+    GUESSES,
+)
 
 __all__ = ["GUESSES", "DEFAULT_GUESSES", "EXCITATIONS", "SEED_INTERVALS", "JumpSolve",
            "jump_problem", "jump_guess", "solve_jump", "DEFAULT_MESH_INTERVALS"]
 
-#: Named initial guesses (docs/scenarios/jump.md): the crouch held with weak or strong
-#: excitations, the seed's hand-set baseline simulation, a straight line from the crouch to
-#: upright (which converges to another, lower, local optimum: reported, not used by default).
-GUESSES = ("crouch", "crouch-strong", "baseline", "linear")
-#: The guesses ``staticdyn scenario jump`` solves from.
-DEFAULT_GUESSES = ("crouch", "crouch-strong", "baseline")
-DEFAULT_MESH_INTERVALS = 40
-#: Excitation parametrisations: free per grid point, or the seed's 6 equal intervals (§3).
-EXCITATIONS = ("continuous", "piecewise-constant")
 #: Equal intervals of the piecewise-constant excitations (seed §3).
 SEED_INTERVALS = 6
 #: Steepness (per unit normalized time) of the interval indicators; see

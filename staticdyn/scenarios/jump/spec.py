@@ -13,6 +13,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+#: Named initial guesses (docs/scenarios/jump.md): the crouch held with weak or strong
+#: excitations, the seed's hand-set baseline simulation, a straight line from the crouch to
+#: upright (which converges to another, lower, local optimum: reported, not used by default).
+GUESSES = ("crouch", "crouch-strong", "baseline", "linear")
+#: The guesses ``staticdyn scenario jump`` solves from.
+DEFAULT_GUESSES = ("crouch", "crouch-strong", "baseline")
+DEFAULT_MESH_INTERVALS = 40
+#: Excitation parametrisations: free per grid point, or the seed's 6 equal intervals (§3).
+EXCITATIONS = ("continuous", "piecewise-constant")
+
 __all__ = ["SegmentSpec", "MuscleSpec", "JumpSpec", "SEED_SEGMENTS", "SEED_MUSCLES",
            "SEED_LEG_MASS", "SEED_SEQUENCE"]
 
