@@ -35,6 +35,11 @@ CACHE_DIR_VARIABLE = "STATICDYN_CACHE_DIR"
 CACHE_VARIABLE = "STATICDYN_CACHE"
 _OFF = ("0", "off", "no", "false")
 _MAGIC = b"staticdyn-cache 1\n"
+#: The cache's folders: serialized functions, compiled libraries. Each holds one folder per
+#: code version (:func:`code_version`); another version's folder untouched for
+#: :data:`PRUNE_AFTER_DAYS` days is removed when this version first writes.
+KINDS = ("functions", "compiled")
+PRUNE_AFTER_DAYS = 14
 
 
 def cache_enabled() -> bool:
@@ -58,10 +63,10 @@ def clear_cache() -> int:
     """Remove every cached function and compiled library; the number of files removed."""
     directory = cache_directory()
     removed = 0
-    for kind in ("functions", "compiled"):
+    for kind in KINDS:
         folder = directory / kind
         if folder.is_dir():
-            removed += sum(1 for path in folder.iterdir() if path.is_file())
+            removed += sum(1 for path in folder.rglob("*") if path.is_file())
             shutil.rmtree(folder, ignore_errors=True)
     return removed
 
@@ -70,9 +75,9 @@ def cache_summary() -> dict[str, Any]:
     """Where the cache is, whether it is on, and how many files and bytes it holds."""
     directory = cache_directory()
     summary: dict[str, Any] = {"directory": str(directory), "enabled": cache_enabled()}
-    for kind in ("functions", "compiled"):
+    for kind in KINDS:
         folder = directory / kind
-        files = [p for p in folder.iterdir() if p.is_file()] if folder.is_dir() else []
+        files = [p for p in folder.rglob("*") if p.is_file()] if folder.is_dir() else []
         summary[kind] = {"files": len(files), "bytes": sum(p.stat().st_size for p in files)}
     return summary
 
@@ -107,8 +112,27 @@ def entry_key(model_hash: str, name: str) -> str:
 
 
 def entry_path(kind: str, key: str, suffix: str) -> Path:
-    """The file of entry ``key`` in folder ``kind`` (``functions`` or ``compiled``)."""
-    return cache_directory() / kind / f"{key}{suffix}"
+    """The file of entry ``key`` in folder ``kind`` (``functions`` or ``compiled``), in this
+    code version's folder."""
+    return cache_directory() / kind / code_version()[:16] / f"{key}{suffix}"
+
+
+def prepare_folder(path: Path) -> None:
+    """Create the folder of entry file ``path``; when it is new, remove the folders of other
+    code versions that nothing has written to for :data:`PRUNE_AFTER_DAYS` days."""
+    import time
+
+    folder = path.parent
+    if folder.is_dir():
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    limit = time.time() - PRUNE_AFTER_DAYS * 86400.0
+    for sibling in folder.parent.iterdir():
+        try:
+            if sibling != folder and sibling.is_dir() and sibling.stat().st_mtime < limit:
+                shutil.rmtree(sibling, ignore_errors=True)
+        except OSError:
+            pass
 
 
 def write_entry(path: Path, payload: bytes) -> None:
@@ -118,6 +142,7 @@ def write_entry(path: Path, payload: bytes) -> None:
 
     header = _MAGIC + hashlib.sha256(payload).hexdigest().encode() + b"\n"
     try:
+        prepare_folder(path)
         with atomic_path(path) as temporary:
             temporary.write_bytes(header + payload)
     except OSError:
@@ -129,6 +154,7 @@ def write_text_atomic(path: Path, text: str) -> None:
     from staticdyn.atomic import atomic_write_text
 
     try:
+        prepare_folder(path)
         atomic_write_text(path, text)
     except OSError:
         pass

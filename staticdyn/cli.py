@@ -61,6 +61,20 @@ def command_export_osim(args: argparse.Namespace) -> int:
     return 0
 
 
+def command_cache(args: argparse.Namespace) -> int:
+    from staticdyn.cache import cache_summary, clear_cache
+
+    summary = cache_summary()
+    if args.clear:
+        print(f"removed {clear_cache()} files from {summary['directory']}")
+        return 0
+    state = "on" if summary["enabled"] else "off (STATICDYN_CACHE=0)"
+    print(f"{summary['directory']}: {state}; {summary['functions']['files']} model functions "
+          f"({summary['functions']['bytes'] / 1e6:.1f} MB), {summary['compiled']['files']} "
+          f"compiled files ({summary['compiled']['bytes'] / 1e6:.1f} MB)")
+    return 0
+
+
 def command_inverse_dynamics(args: argparse.Namespace) -> int:
     from staticdyn.inverse_dynamics import inverse_dynamics
 
@@ -283,6 +297,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", help="built-in model name (see `staticdyn models`)")
     p.add_argument("out", type=Path, help="output .osim path")
     p.set_defaults(run=command_export_osim)
+
+    p = commands.add_parser("cache", help="where the cache of built model functions is "
+                                          "(STATICDYN_CACHE_DIR), its size; --clear empties it")
+    p.add_argument("--clear", action="store_true", help="remove every cached file")
+    p.set_defaults(run=command_cache)
 
     p = commands.add_parser("inverse-dynamics",
                             help="generalized forces from coordinates and external loads")

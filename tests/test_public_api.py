@@ -45,3 +45,34 @@ def test_no_public_name_shadows_a_subpackage_or_module():
                             timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     assert result.stdout.strip() == "ok"
+
+
+LAZY = r"""
+import sys
+
+import staticdyn
+
+heavy = ("casadi", "cvxpy", "matplotlib", "pandas", "scipy", "osqp", "daqp", "dask")
+assert not [m for m in heavy if m in sys.modules], [m for m in heavy if m in sys.modules]
+assert "static_optimization" in dir(staticdyn)
+import staticdyn.inverse_dynamics  # the module: the function of the same name stays bound
+
+assert callable(staticdyn.inverse_dynamics), staticdyn.inverse_dynamics
+assert staticdyn.static_optimization.__module__ == "staticdyn.static.solve"
+from staticdyn.cli import build_parser
+
+build_parser()
+assert "matplotlib" not in sys.modules and "cvxpy" not in sys.modules
+print("ok")
+"""
+
+
+def test_import_staticdyn_imports_no_heavy_package():
+    """``import staticdyn`` binds its public names lazily (PEP 562): CasADi, pandas, SciPy,
+    matplotlib, CVXPY are imported by what uses them, not by the import, nor by building the
+    command line's parser; importing the ``inverse_dynamics`` module leaves the function of
+    that name bound on the package."""
+    result = subprocess.run([sys.executable, "-c", LAZY], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert result.stdout.strip() == "ok"

@@ -73,7 +73,7 @@ def compiler() -> str | None:
     return shutil.which("cc") or shutil.which("gcc")
 
 
-def _paths(key: str) -> tuple[Path, Path, Path, Path]:
+def compiled_paths(key: str) -> tuple[Path, Path, Path, Path]:
     """Library, its checksum, the failure record and the lock of entry ``key``."""
     platform_key = hashlib.sha256(
         f"{key}\n{sys.platform}\n{os.uname().machine if hasattr(os, 'uname') else ''}\n"
@@ -83,9 +83,10 @@ def _paths(key: str) -> tuple[Path, Path, Path, Path]:
             library.with_suffix(".lock"))
 
 
-def _load(key: str, name: str) -> casadi.Function | None:
-    """The compiled library of ``key`` if it is there and matches its checksum."""
-    library, checksum, _, _ = _paths(key)
+def load_compiled(key: str) -> casadi.Function | None:
+    """The compiled function of entry ``key`` if its library is there and matches its
+    checksum (a damaged library is removed)."""
+    library, checksum, _, _ = compiled_paths(key)
     try:
         expected = checksum.read_text().strip()
         content = library.read_bytes()
@@ -96,7 +97,7 @@ def _load(key: str, name: str) -> casadi.Function | None:
         cache.discard(library)
         return None
     try:
-        return casadi.external(name, str(library))
+        return casadi.external(_symbol(key), str(library))
     except RuntimeError:
         cache.discard(checksum)
         cache.discard(library)
@@ -112,26 +113,28 @@ def compiled_function(function: casadi.Function, key: str) -> casadi.Function | 
     """The compiled version of ``function`` (disk-cache entry ``key``), or None while there
     is none (then evaluate ``function`` itself). Starts or runs the compilation as
     ``STATICDYN_COMPILE`` says; see the module docstring."""
+    mode = compile_mode()
+    if mode == "off" or not cache.cache_enabled():
+        return None
+    _, _, failed, lock = compiled_paths(key)
+    where = str(lock)  # per cache directory and entry
     now = time.monotonic()
     with _lock:
-        if key in _loaded:
-            return _loaded[key]
-        if now - _last_look.get(key, -1e9) < 1.0:
+        if where in _loaded:
+            return _loaded[where]
+        if now - _last_look.get(where, -1e9) < 1.0:
             return None  # a compilation under way: look again in a second
-        _last_look[key] = now
-    mode = compile_mode()
-    if (mode == "off" or not cache.cache_enabled()
-            or function.n_instructions() < MIN_INSTRUCTIONS):
-        return _remember(key, None)
-    library, _, failed, lock = _paths(key)
-    loaded = _load(key, _symbol(key))
+        _last_look[where] = now
+    if function.n_instructions() < MIN_INSTRUCTIONS:
+        return _remember(where, None)
+    loaded = load_compiled(key)
     if loaded is not None:
-        return _remember(key, loaded)
+        return _remember(where, loaded)
     if failed.exists() or compiler() is None:
-        return _remember(key, None)
+        return _remember(where, None)
     if mode == "wait":
         compile_entry(function, key)
-        return _remember(key, _load(key, _symbol(key)))
+        return _remember(where, load_compiled(key))
     if _take_lock(lock):
         _start_background(key)
     return None
@@ -146,7 +149,7 @@ def _remember(key: str, value: casadi.Function | None) -> casadi.Function | None
 def _take_lock(lock: Path) -> bool:
     """Create ``lock`` (True) unless a live compilation holds it."""
     try:
-        lock.parent.mkdir(parents=True, exist_ok=True)
+        cache.prepare_folder(lock)
         if time.time() - lock.stat().st_mtime > STALE_LOCK_S:
             cache.discard(lock)
     except OSError:
@@ -172,7 +175,7 @@ def _start_background(key: str) -> None:
                          stderr=subprocess.DEVNULL, start_new_session=True,
                          env={**os.environ, COMPILE_VARIABLE: "off", "PYTHONPATH": path})
     except OSError:
-        cache.discard(_paths(key)[3])
+        cache.discard(compiled_paths(key)[3])
 
 
 def compile_entry(function: casadi.Function, key: str) -> bool:
@@ -180,7 +183,7 @@ def compile_entry(function: casadi.Function, key: str) -> bool:
     it reproduces ``function`` on test inputs; a failure is recorded. True on success."""
     from staticdyn.model.evaluation import dense_function
 
-    library, checksum, failed, lock = _paths(key)
+    library, checksum, failed, lock = compiled_paths(key)
     tool = compiler()
     if tool is None:
         return False
@@ -188,7 +191,7 @@ def compile_entry(function: casadi.Function, key: str) -> bool:
     symbols = dense.mx_in()
     named = casadi.Function(_symbol(key), symbols, dense.call(symbols))
     try:
-        library.parent.mkdir(parents=True, exist_ok=True)
+        cache.prepare_folder(library)
         with tempfile.TemporaryDirectory(prefix=".compile-", dir=library.parent) as folder:
             source = Path(folder) / f"{_symbol(key)}.c"
             generator = casadi.CodeGenerator(source.name, {"with_header": False})
@@ -239,7 +242,7 @@ def main(argv: list[str]) -> int:
         pass
     function = cache.load_function(key)
     if function is None:
-        cache.discard(_paths(key)[3])
+        cache.discard(compiled_paths(key)[3])
         return 1
     return 0 if compile_entry(function, key) else 1
 

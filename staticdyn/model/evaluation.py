@@ -40,6 +40,13 @@ def register(function: casadi.Function, key: str) -> None:
         _registered[id(function)] = (function, key)
 
 
+def registered_key(function: casadi.Function) -> str | None:
+    """The disk-cache key ``function`` was registered under (:func:`register`), or None."""
+    with _lock:
+        entry = _registered.get(id(function))
+    return entry[1] if entry is not None and entry[0] is function else None
+
+
 def dense_function(function: casadi.Function) -> casadi.Function:
     """``function`` with every output dense (structural zeros written as 0), the same inputs;
     ``function`` itself when its outputs are all dense already."""
@@ -78,12 +85,11 @@ def _mapped(function: casadi.Function, n_frames: int) -> casadi.Function:
 def _evaluator(function: casadi.Function) -> casadi.Function:
     """What evaluates ``function`` over frames: its compiled version when there is one (see
     :func:`staticdyn.model.compiled.compiled_function`), else its dense form."""
-    with _lock:
-        registered = _registered.get(id(function))
-    if registered is not None and registered[0] is function:
+    key = registered_key(function)
+    if key is not None:
         from staticdyn.model.compiled import compiled_function
 
-        compiled = compiled_function(function, registered[1])
+        compiled = compiled_function(function, key)
         if compiled is not None:
             return compiled
     return dense_function(function)
