@@ -65,6 +65,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+import static_targets  # noqa: E402  (benchmarks/static_targets.py: the issue 19 targets)
 
 MODEL = "subject01_gait2354"
 TRIAL = "subject01_walk1"
@@ -372,13 +375,14 @@ def agreement(model, solution, reference: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def run_staticdyn(model, trial, opensim: dict[str, dict], repeat: int) -> dict[str, Any]:
+def run_staticdyn(model, trial, opensim: dict[str, dict], repeat: int,
+                  backends: tuple[str, ...] = BACKENDS) -> dict[str, Any]:
     """Warm timings in this process, cold timings in fresh processes, agreement."""
     results: dict[str, Any] = {}
     for muscles in MUSCLE_MODELS:
         reference_time = opensim[muscles]["wall_time_s_median"]
         results[muscles] = {}
-        for backend in BACKENDS:
+        for backend in backends:
             run_static(model, trial, muscles, backend)  # model functions built, backend imported
             solve, warm, assembly = [], [], []
             solution = None
@@ -517,11 +521,12 @@ def end_to_end(model, trial, n_frames: int, profile_path: Path | None) -> dict[s
 
 
 def run_scaling(model, trial, n_frames: int, repeat: int, cvxpy_timeout: float,
-                workdir: Path, profile_path: Path | None) -> dict[str, Any]:
+                workdir: Path, profile_path: Path | None,
+                backends: tuple[str, ...] = BACKENDS) -> dict[str, Any]:
     """Tiled QP per backend and the tiled end-to-end run."""
     qp: dict[str, Any] = {}
     daqp_reference = run_static(model, trial, "flv", "daqp").activations.to_numpy()
-    for backend in ("daqp", "osqp"):
+    for backend in [b for b in ("daqp", "osqp") if b in backends]:
         solution = run_static(model, trial, "flv", backend)
         runs = []
         while len(runs) < repeat:
@@ -541,16 +546,17 @@ def run_scaling(model, trial, n_frames: int, repeat: int, cvxpy_timeout: float,
             "frames_solved": min(r["frames_solved"] for r in runs),
         }
         print(f"  scaling QP {backend}: {qp[backend]['solve_s_median']:.3f} s", flush=True)
-    cvxpy = run_scaling_probe("cvxpy", n_frames, cvxpy_timeout, workdir)
-    if cvxpy.get("finished"):
-        cvxpy["solve_s_median"] = cvxpy["solve_s"]
-        cvxpy["solve_frames_wall_s_median"] = cvxpy["solve_frames_wall_s"]
-    else:
-        smaller = max(67, n_frames // 10)
-        cvxpy["smaller_run"] = {"frames": smaller,
-                                **run_scaling_probe("cvxpy", smaller, cvxpy_timeout, workdir)}
-    qp["cvxpy"] = cvxpy
-    print(f"  scaling QP cvxpy: {cvxpy.get('solve_s', 'not finished')}", flush=True)
+    if "cvxpy" in backends:
+        cvxpy = run_scaling_probe("cvxpy", n_frames, cvxpy_timeout, workdir)
+        if cvxpy.get("finished"):
+            cvxpy["solve_s_median"] = cvxpy["solve_s"]
+            cvxpy["solve_frames_wall_s_median"] = cvxpy["solve_frames_wall_s"]
+        else:
+            smaller = max(67, n_frames // 10)
+            cvxpy["smaller_run"] = {"frames": smaller,
+                                    **run_scaling_probe("cvxpy", smaller, cvxpy_timeout, workdir)}
+        qp["cvxpy"] = cvxpy
+        print(f"  scaling QP cvxpy: {cvxpy.get('solve_s', 'not finished')}", flush=True)
     runs = []
     for k in range(repeat):
         runs.append(end_to_end(model, trial, n_frames, profile_path if k == 0 else None))
@@ -671,7 +677,15 @@ def parse_arguments(argv: list[str] | None) -> argparse.Namespace:
                         help="OpenSim inputs/outputs (default: a temporary directory)")
     parser.add_argument("--profile", action="store_true",
                         help="write a cProfile of the tiled end-to-end solve next to --out")
+    parser.add_argument("--warm-repeat", type=int, default=30,
+                        help="runs of the 67-frame warm call for the targets (default 30)")
+    parser.add_argument("--backends", default=",".join(BACKENDS),
+                        help="comma-separated backends to time (default all; daqp always)")
+    parser.add_argument("--cache-dir", type=Path, default=None,
+                        help="staticdyn's function cache for the run (default: a fresh one in "
+                             "the work directory)")
     parser.add_argument("--cold-probe", choices=MUSCLE_MODELS, help=argparse.SUPPRESS)
+    parser.add_argument("--warm-probe", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--scaling-probe", choices=BACKENDS, help=argparse.SUPPRESS)
     parser.add_argument("--backend", choices=BACKENDS, default="daqp", help=argparse.SUPPRESS)
     parser.add_argument("--marker", type=Path, help=argparse.SUPPRESS)
@@ -687,6 +701,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.scaling_probe:
         print(json.dumps(probe_scaling(args.scaling_probe, args.frames, args.marker)))
         return 0
+    if args.warm_probe:
+        print(json.dumps(static_targets.probe_warm_cache(load_inputs, run_static)))
+        return 0
+    backends = tuple(b for b in BACKENDS if b == "daqp" or b in args.backends.split(","))
     with tempfile.TemporaryDirectory(prefix="static_vs_opensim_") as temporary:
         workdir = (args.workdir or Path(temporary)).resolve()
         workdir.mkdir(parents=True, exist_ok=True)
@@ -694,8 +712,10 @@ def main(argv: list[str] | None = None) -> int:
             "benchmark": "static_vs_opensim",
             "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "arguments": {"frames": args.frames, "repeat": args.repeat,
-                          "cvxpy_timeout": args.cvxpy_timeout},
-            "machine": machine(),
+                          "cvxpy_timeout": args.cvxpy_timeout, "warm_repeat": args.warm_repeat,
+                          "backends": list(backends)},
+            "machine": {**machine(), "cpu_model": static_targets.cpu_model(),
+                        "load_average_steps": {}},
             "versions": versions(),
             "git": git_revision(),
         }
@@ -705,9 +725,25 @@ def main(argv: list[str] | None = None) -> int:
                    for m in MUSCLE_MODELS}
         for m, entry in opensim.items():
             print(f"  OpenSim {m}: tool.run() {entry['wall_time_s_median']:.3f} s", flush=True)
+        steps = report["machine"]["load_average_steps"]
+        steps["after_opensim"] = static_targets.load_average()
+        cache = static_targets.use_cache(args.cache_dir or workdir / "staticdyn_cache")
+        report["cache"] = {"directory": str(cache),
+                           "compile": os.environ.get("STATICDYN_COMPILE", "background")}
+        print(f"filling staticdyn's function cache ({cache}) ...", flush=True)
+        problem = {"lowpass": LOWPASS, "start": START, "end": END}
+        report["cache_warmup"] = static_targets.warm_the_cache(Path(__file__).resolve(), files,
+                                                               problem, workdir)
         model, trial = load_inputs()
         print("staticdyn static_optimization ...", flush=True)
-        static = run_staticdyn(model, trial, opensim, args.repeat)
+        static = run_staticdyn(model, trial, opensim, args.repeat, backends)
+        steps["after_staticdyn"] = static_targets.load_average()
+        print(f"67-frame warm call x {args.warm_repeat}, staticdyn static process x "
+              f"{args.repeat} ...", flush=True)
+        report["warm_call"] = static_targets.warm_call_samples(model, trial, run_static,
+                                                               args.warm_repeat)
+        report["cli_process"] = static_targets.cli_process_samples(files, problem, workdir,
+                                                                   args.repeat)
         report["problem"] = {
             "model": MODEL, "trial": TRIAL, "start": START, "end": END, "lowpass": LOWPASS,
             "frames": static["flv"]["daqp"]["frames"], "muscles": model.n_muscles,
@@ -722,11 +758,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"scaling to {args.frames} frames ...", flush=True)
             profile = args.out.with_name(args.out.stem + "_profile.txt") if args.profile else None
             report["scaling"] = run_scaling(model, trial, args.frames, args.repeat,
-                                            args.cvxpy_timeout, workdir, profile)
+                                            args.cvxpy_timeout, workdir, profile, backends)
+            steps["after_scaling"] = static_targets.load_average()
         report["machine"]["load_average_end"] = list(os.getloadavg())
+        report["targets"] = static_targets.targets(report)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=2) + "\n")
     print_report(report)
+    static_targets.print_targets(report)
     print(f"\nwritten {args.out}")
     return 0
 
