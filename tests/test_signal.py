@@ -448,3 +448,25 @@ def test_bad_inputs_fail_loudly() -> None:
         process_coordinates(t, t, None, tool="cmc")  # type: ignore[arg-type]
     with pytest.raises(DataError, match="shape"):
         opensim_lowpass(t, np.zeros((9, 2)), 6.0)
+
+
+def test_filter_recursion_equals_scipy_lfilter_bit_for_bit():
+    """staticdyn's recursion (a CasADi map over chunks of samples, so that ``scipy.signal``
+    need not be imported) and its per-column initial state give scipy.signal.lfilter's and
+    lfiltic's numbers exactly, on chunk-boundary lengths, one sample, many columns."""
+    from scipy.signal import lfilter, lfiltic
+
+    from staticdyn.signal.filters import _butterworth3_coefficients, _initial_state, _lfilter
+
+    generator = np.random.default_rng(19)
+    for n, m in [(1, 1), (63, 3), (64, 23), (65, 23), (146, 23), (300, 40)]:
+        numerator, denominator = _butterworth3_coefficients(generator.uniform(0.001, 0.02),
+                                                            generator.uniform(2.0, 15.0))
+        x = generator.normal(size=(n + 3, m)) * 10.0 ** generator.uniform(-3, 3, size=m)
+        y = generator.normal(size=(3, m))
+        state = _initial_state(numerator, denominator, y[::-1], x[2::-1])
+        expected_state = np.column_stack([lfiltic(numerator, denominator, y=y[::-1, j],
+                                                  x=x[2::-1, j]) for j in range(m)])
+        assert np.array_equal(state, expected_state)
+        expected, _ = lfilter(numerator, denominator, x[3:], axis=0, zi=state)
+        assert np.array_equal(_lfilter(numerator, denominator, x[3:], state), expected)

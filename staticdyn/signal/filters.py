@@ -1,13 +1,20 @@
 """OpenSim's padding and low-pass filter: ``Storage::pad``, ``Signal::LowpassIIR`` and
-``Storage::lowpassIIR`` (which resamples a non-uniform storage first)."""
+``Storage::lowpassIIR`` (which resamples a non-uniform storage first).
+
+The filter's recursion runs as ``scipy.signal.lfilter`` computes it (its transposed direct
+form II, operation for operation, so the numbers are SciPy's bit for bit), evaluated by a
+CasADi map over chunks of samples (:func:`_lfilter`): importing ``scipy.signal`` takes longer
+than a whole static optimization of a trial (it parses hundreds of docstrings at import).
+"""
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 
+import casadi
 import numpy as np
-from scipy.signal import lfilter
 
 from staticdyn.errors import DataError
 from staticdyn.signal.samples import SIMTK_EPS, _as_2d, _check_time
@@ -94,9 +101,9 @@ def _butterworth3_coefficients(dt: float, cutoff_frequency: float) -> tuple[np.n
 def _iir_pass(a: np.ndarray, b: np.ndarray, x: np.ndarray, exact: bool) -> np.ndarray:
     """One pass of ``Signal::LowpassIIR``: ``y[:3] = x[:3]``, the recursion from sample 3 on.
 
-    ``exact=False``: ``scipy.signal.lfilter`` started from that history (``lfiltic``), equal
-    to rounding.  ``exact=True``: the direct-form recursion evaluated term by term in OpenSim's
-    order (bit-identical, a Python loop over samples).
+    ``exact=False``: ``scipy.signal.lfilter``'s recursion (:func:`_lfilter`) started from that
+    history (``lfiltic``), equal to rounding.  ``exact=True``: the direct-form recursion
+    evaluated term by term in OpenSim's order (bit-identical, a Python loop over samples).
     """
     y = np.empty_like(x)
     y[:3] = x[:3]
@@ -107,8 +114,59 @@ def _iir_pass(a: np.ndarray, b: np.ndarray, x: np.ndarray, exact: bool) -> np.nd
             y[i] = forcing[i - 3] - b[1] * y[i - 1] - b[2] * y[i - 2] - b[3] * y[i - 3]
         return y
     zi = _initial_state(a, b, y[2::-1], x[2::-1])
-    y[3:], _ = lfilter(a, b, x[3:], axis=0, zi=zi)
+    y[3:] = _lfilter(a, b, x[3:], zi)
     return y
+
+
+#: Samples per call of the mapped recursion (:func:`_lfilter`).
+_CHUNK = 64
+
+
+@functools.lru_cache(maxsize=64)
+def _recursion(n_columns: int) -> casadi.Function:
+    """``_CHUNK`` steps of ``lfilter``'s 3rd-order recursion on ``n_columns`` signals at once
+    (``Function.mapaccum``): (state (3, m), x (1, m _CHUNK), coefficients (7, _CHUNK)) →
+    (states after each step (3, m _CHUNK), y (1, m _CHUNK))."""
+    state = casadi.SX.sym("state", 3, n_columns)
+    x = casadi.SX.sym("x", 1, n_columns)
+    c = casadi.SX.sym("c", 7)
+    b0, b1, b2, b3, a1, a2, a3 = (c[i] for i in range(7))
+    # scipy/signal/_lfilter.c (DOUBLE_filt) with a[0] = 1: the same expressions, in order
+    y = state[0, :] + b0 * x
+    following = casadi.vertcat(state[1, :] + x * b1 - y * a1, state[2, :] + x * b2 - y * a2,
+                               x * b3 - y * a3)
+    step = casadi.Function("iir_step", [state, x, c], [following, y])
+    return step.mapaccum("iir", _CHUNK).expand()
+
+
+def _lfilter(numerator: np.ndarray, denominator: np.ndarray, x: np.ndarray,
+             state: np.ndarray) -> np.ndarray:
+    """``scipy.signal.lfilter(numerator, denominator, x, axis=0, zi=state)[0]`` for the
+    3rd-order filters here (``denominator[0]`` = 1): x (n, m), state (3, m) → (n, m)."""
+    n, m = x.shape
+    out = np.empty((n, m))
+    if n == 0 or m == 0:
+        return out
+    recursion = _recursion(m)
+    current = np.ascontiguousarray(state.T)  # (m, 3): the (3, m) state column by column
+    samples = np.zeros((_CHUNK, m))
+    coefficients = np.ascontiguousarray(np.tile(
+        np.concatenate([numerator[:4], denominator[1:4]]), (_CHUNK, 1)))
+    states = np.empty((_CHUNK, m, 3))
+    outputs = np.empty((_CHUNK, m))
+    buffer, run = recursion.buffer()
+    for i, array in enumerate((current, samples, coefficients)):
+        buffer.set_arg(i, memoryview(array))
+    buffer.set_res(0, memoryview(states))
+    buffer.set_res(1, memoryview(outputs))
+    for start in range(0, n, _CHUNK):
+        count = min(_CHUNK, n - start)
+        samples[:count] = x[start:start + count]
+        samples[count:] = 0.0
+        run()
+        out[start:start + count] = outputs[:count]
+        current[:] = states[count - 1]
+    return out
 
 
 def _initial_state(numerator: np.ndarray, denominator: np.ndarray, outputs: np.ndarray,
