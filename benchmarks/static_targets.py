@@ -64,6 +64,14 @@ def cpu_model() -> str | None:
     return None
 
 
+def children_cpu_s() -> float:
+    """User + system CPU seconds of this process's finished children (``getrusage``)."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def use_cache(folder: Path) -> Path:
     """Point this process and its subprocesses at the function cache ``folder``."""
     folder = folder.resolve()
@@ -82,11 +90,16 @@ def cli_command(files: dict[str, Path], out: Path, problem: dict[str, Any]) -> l
             "--muscles", "flv", "--out", str(out)]
 
 
-def time_process(command: list[str], environment: dict[str, str] | None = None) -> float:
-    """Wall time (s) of ``command`` as a whole process; fails loudly on a non-zero exit."""
+def time_process(command: list[str], environment: dict[str, str] | None = None,
+                 cpu: list[float] | None = None) -> float:
+    """Wall time (s) of ``command`` as a whole process (its CPU seconds appended to ``cpu``);
+    fails loudly on a non-zero exit."""
+    cpu_started = children_cpu_s()
     started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, env=environment)
     seconds = time.perf_counter() - started
+    if cpu is not None:
+        cpu.append(children_cpu_s() - cpu_started)
     if done.returncode != 0:
         raise RuntimeError(f"{command[:4]} failed ({done.returncode}):\n{done.stderr[-3000:]}")
     return seconds
@@ -131,14 +144,17 @@ def warm_call_samples(model, trial, run_static, count: int) -> dict[str, Any]:
     untimed one."""
     run_static(model, trial, "flv", "daqp")
     before = load_average()
-    samples, solve = [], []
+    samples, solve, cpu = [], [], []
     for _ in range(count):
+        cpu_started = time.process_time()
         started = time.perf_counter()
         solution = run_static(model, trial, "flv", "daqp")
         samples.append(time.perf_counter() - started)
+        cpu.append(time.process_time() - cpu_started)
         solve.append(float(solution.solve_seconds))
     return {"samples_s": samples, **{f"{k}_s": v for k, v in spread(samples).items()
                                      if k != "n"},
+            "cpu_samples_s": cpu, "cpu_median_s": float(statistics.median(cpu)),
             "n": count, "qp_solve_s_median": float(statistics.median(solve)),
             "load_average_before": before, "load_average_after": load_average()}
 
@@ -147,10 +163,12 @@ def cli_process_samples(files: dict[str, Path], problem: dict[str, Any], workdir
                         repeat: int) -> dict[str, Any]:
     """``staticdyn static`` as a whole process, ``repeat`` times (cache warm)."""
     before = load_average()
-    samples = [time_process(cli_command(files, workdir / f"cli_run{k + 1}", problem))
+    cpu: list[float] = []
+    samples = [time_process(cli_command(files, workdir / f"cli_run{k + 1}", problem), cpu=cpu)
                for k in range(repeat)]
     return {"samples_s": samples, **{f"{k}_s": v for k, v in spread(samples).items()
                                      if k != "n"},
+            "cpu_samples_s": cpu, "cpu_median_s": float(statistics.median(cpu)),
             "command": " ".join(cli_command(files, workdir / "cli_runN", problem)[1:]),
             "load_average_before": before, "load_average_after": load_average()}
 
@@ -168,6 +186,8 @@ def targets(report: dict[str, Any]) -> dict[str, Any]:
         totals = [run["total_s"] for run in e2e["runs"]]
         out["end_to_end_10000_s"] = {"value": float(statistics.median(totals)),
                                      "spread": spread(totals),
+                                     "cpu_s_median": float(statistics.median(
+                                         [run["total_cpu_s"] for run in e2e["runs"]])),
                                      "frames": report["scaling"]["frames"]}
     out["warm_call_speedup"] = {
         "value": tool["median"] / warm["median_s"],
@@ -176,6 +196,7 @@ def targets(report: dict[str, Any]) -> dict[str, Any]:
                                                    ("min", "median", "p90", "max")}}
     out["cli_process_speedup"] = {
         "value": opensim_process["median"] / cli["median_s"],
+        "cpu_ratio": float(statistics.median(opensim["subprocess_cpu_s"])) / cli["cpu_median_s"],
         "conservative": opensim_process["min"] / cli["max_s"],
         "opensim_process_s": opensim_process, "cli_process_s": {k: cli[f"{k}_s"] for k in
                                                                 ("min", "median", "max")}}
@@ -200,13 +221,15 @@ def print_targets(report: dict[str, Any]) -> None:
         e = found["end_to_end_10000_s"]
         s = e["spread"]
         print(f"  {e['frames']} frames end to end: median {e['value']:.2f} s (min {s['min']:.2f}, "
-              f"max {s['max']:.2f}, {s['n']} runs); target <= 2 s: "
+              f"max {s['max']:.2f}, {s['n']} runs; CPU {e['cpu_s_median']:.2f} s); target <= 2 s: "
               f"{'met' if e['met'] else 'NOT met'}")
     e = found["warm_call_speedup"]
     w, t = e["warm_call_s"], e["opensim_tool_run_s"]
     print(f"  67-frame warm call: median {1e3 * w['median']:.1f} ms (min {1e3 * w['min']:.1f}, "
           f"p90 {1e3 * w['p90']:.1f}, max {1e3 * w['max']:.1f}; "
-          f"{report['warm_call']['n']} runs) vs OpenSim tool.run() median {t['median']:.2f} s "
+          f"{report['warm_call']['n']} runs; CPU "
+          f"{1e3 * report['warm_call']['cpu_median_s']:.1f} ms) vs OpenSim tool.run() median "
+          f"{t['median']:.2f} s "
           f"(min {t['min']:.2f}, max {t['max']:.2f}): {e['value']:.0f}x (OpenSim fastest / "
           f"staticdyn p90: {e['conservative']:.0f}x); target >= 300x: "
           f"{'met' if e['met'] else 'NOT met'}")
@@ -215,7 +238,8 @@ def print_targets(report: dict[str, Any]) -> None:
     print(f"  staticdyn static process (cache warm): median {c['median']:.2f} s (min "
           f"{c['min']:.2f}, max {c['max']:.2f}) vs OpenSim process median {o['median']:.2f} s "
           f"(min {o['min']:.2f}, max {o['max']:.2f}): {e['value']:.1f}x (OpenSim fastest / "
-          f"staticdyn slowest: {e['conservative']:.1f}x); target > 1x: "
+          f"staticdyn slowest: {e['conservative']:.1f}x; CPU seconds {e['cpu_ratio']:.1f}x); "
+          f"target > 1x: "
           f"{'met' if e['met'] else 'NOT met'}")
     warm = report["cache_warmup"]
     print(f"  (cold cache, once per model: first call {warm['probe']['flv']['first_call_s']:.1f} s "

@@ -304,14 +304,16 @@ def run_opensim_variant(files: dict[str, Path], muscles: str, repeat: int,
             "external_loads_xml": files["external_loads"], "actuators_xml": files["actuators"],
             "lowpass": LOWPASS, "start": START, "end": END,
             "use_muscle_physiology": muscles == "flv", **OPENSIM_SETTINGS}
-    wall, load, process = [], [], []
+    wall, load, process, process_cpu = [], [], [], []
     failures, violations = [], []
     result: dict[str, Any] = {}
     for k in range(repeat):
         run_dir = workdir / "opensim" / muscles / f"run{k + 1}"
+        cpu_started = static_targets.children_cpu_s()
         started = time.perf_counter()
         result = run_opensim(task, run_dir)
         process.append(time.perf_counter() - started)
+        process_cpu.append(static_targets.children_cpu_s() - cpu_started)
         wall.append(float(result["wall_time_s"]))
         load.append(float(result["load_time_s"]))
         log = run_dir / "opensim.log"
@@ -323,6 +325,7 @@ def run_opensim_variant(files: dict[str, Path], muscles: str, repeat: int,
         "wall_time_s_median": median(wall),
         "load_time_s": load,
         "subprocess_total_s": process,
+        "subprocess_cpu_s": process_cpu,
         "optimization_failed_frames": failures,
         "max_constraint_violation": violations,
         "opensim_version": result.get("opensim_version"),
@@ -472,6 +475,7 @@ def end_to_end(model, trial, n_frames: int, profile_path: Path | None) -> dict[s
     raw = tiled_coordinates(trial.coordinates, n_frames)
     loads = tiled_loads(trial.external_loads, source.time, index, new_times)
 
+    cpu_started = time.process_time()
     started = time.perf_counter()
     process_kinematics(model, raw, lowpass=LOWPASS, tool="analyze")
     kinematics_s = time.perf_counter() - started
@@ -485,6 +489,7 @@ def end_to_end(model, trial, n_frames: int, profile_path: Path | None) -> dict[s
     started = time.perf_counter()
     solution = solve_static_problem(problem, kinematics, target)
     solve_static_problem_s = time.perf_counter() - started
+    cpu_s = time.process_time() - cpu_started  # this process's CPU time for the three stages
     if profile_path is not None:
         import cProfile
         import io
@@ -511,6 +516,7 @@ def end_to_end(model, trial, n_frames: int, profile_path: Path | None) -> dict[s
         "results_and_residuals_s": rest,
         "solve_static_problem_s": solve_static_problem_s,
         "total_s": total,
+        "total_cpu_s": cpu_s,
         "ms_per_frame": 1e3 * total / n_frames,
         "success": solution.success,
         "max_abs_moment_diff_vs_original_frames": float(
