@@ -39,6 +39,7 @@ import casadi
 import numpy as np
 
 from staticdyn.errors import DataError
+from staticdyn.model.evaluation import evaluate_frames
 from staticdyn.model.model import Model
 from staticdyn.model.multibody import cached
 from staticdyn.model.muscles import muscle_model, parameters_from_opensim
@@ -204,15 +205,8 @@ def _mapped(model: Model, functions: dict, name: str, n_frames: int):
     ``rows`` (a boolean mask of frames) only those frames are evaluated (the others' outputs
     are NaN), so the iterations left to a few stubborn muscles stay cheap."""
 
-    def mapped(n: int):
-        return cached(model, f"fiber_equilibrium:{name}:{n}",
-                      lambda: functions[name].map(n, "serial"))
-
     def call(arrays) -> list[np.ndarray]:
-        n = arrays[0].shape[0]
-        result = mapped(n)(*(x.T for x in arrays))
-        result = result if isinstance(result, tuple | list) else [result]
-        return [np.asarray(r).T for r in result]
+        return evaluate_frames(functions[name], *arrays)
 
     def evaluate(*arrays, rows: np.ndarray | None = None):
         arrays = [np.asarray(x, dtype=float) for x in arrays]

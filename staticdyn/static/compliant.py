@@ -37,6 +37,7 @@ import casadi
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from staticdyn.model.evaluation import evaluate_frames
 from staticdyn.model.multibody import cached
 from staticdyn.model.muscles import muscle_model, parameters_from_opensim
 from staticdyn.static.problem import FrameData
@@ -111,13 +112,11 @@ def _rigid_function(model) -> casadi.Function:
 
 
 def _over_frames(model, function: casadi.Function, n_frames: int):
-    """``function`` mapped over ``n_frames`` frames, taking and returning (n_frames, n_muscles)
-    arrays; the map is cached per model and frame count."""
-    mapped = cached(model, f"{function.name()}:map{n_frames}",
-                    lambda: function.map(n_frames, "serial"))
+    """``function`` over frames, taking and returning (n_frames, n_muscles) arrays
+    (:func:`staticdyn.model.evaluation.evaluate_frames`)."""
 
     def evaluate(*arrays):
-        return [np.asarray(v).T for v in mapped(*(a.T for a in arrays))]
+        return evaluate_frames(function, *arrays)
     return evaluate
 
 
