@@ -16,6 +16,10 @@ and the CasADi version: a changed model, option, staticdyn or CasADi is a differ
 a stale hit. Each file carries a checksum of its payload; a file that does not match it, or
 that CasADi cannot read, is removed and the function rebuilt. Files are written to a temporary
 name and renamed, so a reader never sees half a file, also with several processes at once.
+
+Layout: ``<cache>/functions/<code version>/<key>.casadi`` and
+``<cache>/compiled/<code version>/<key>.so`` (+ ``.sha256``); the folders of other code
+versions are pruned after :data:`PRUNE_AFTER_DAYS` days without a write.
 """
 
 from __future__ import annotations
