@@ -23,12 +23,12 @@ import numpy as np
 
 #: Frames per mapped call.
 CHUNK = 64
-#: Mapped functions kept per process (least recently used dropped first).
+#: Mapped (and densified) functions kept per process (the oldest dropped first).
 _MAPS_KEPT = 256
 
 _lock = threading.Lock()
 _maps: OrderedDict[tuple[int, int], tuple[casadi.Function, casadi.Function]] = OrderedDict()
-_dense: dict[int, tuple[casadi.Function, casadi.Function]] = {}
+_dense: OrderedDict[int, tuple[casadi.Function, casadi.Function]] = OrderedDict()
 #: id(function) → (function, cache key) of functions with a disk-cache entry.
 _registered: dict[int, tuple[casadi.Function, str]] = {}
 
@@ -63,6 +63,8 @@ def dense_function(function: casadi.Function) -> casadi.Function:
                             function.name_in(), function.name_out())
     with _lock:
         _dense[id(function)] = (function, dense)
+        while len(_dense) > _MAPS_KEPT:
+            _dense.popitem(last=False)
     return dense
 
 
