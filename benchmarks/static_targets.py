@@ -191,6 +191,7 @@ def targets(report: dict[str, Any]) -> dict[str, Any]:
                                      "frames": report["scaling"]["frames"]}
     out["warm_call_speedup"] = {
         "value": tool["median"] / warm["median_s"],
+        "cpu_ratio": float(statistics.median(opensim["cpu_time_s"])) / warm["cpu_median_s"],
         "conservative": tool["min"] / warm["p90_s"],
         "opensim_tool_run_s": tool, "warm_call_s": {k: warm[f"{k}_s"] for k in
                                                    ("min", "median", "p90", "max")}}
@@ -231,7 +232,8 @@ def print_targets(report: dict[str, Any]) -> None:
           f"{1e3 * report['warm_call']['cpu_median_s']:.1f} ms) vs OpenSim tool.run() median "
           f"{t['median']:.2f} s "
           f"(min {t['min']:.2f}, max {t['max']:.2f}): {e['value']:.0f}x (OpenSim fastest / "
-          f"staticdyn p90: {e['conservative']:.0f}x); target >= 300x: "
+          f"staticdyn p90: {e['conservative']:.0f}x; CPU seconds {e['cpu_ratio']:.0f}x); "
+          f"target >= 300x: "
           f"{'met' if e['met'] else 'NOT met'}")
     e = found["cli_process_speedup"]
     c, o = e["cli_process_s"], e["opensim_process_s"]

@@ -304,7 +304,7 @@ def run_opensim_variant(files: dict[str, Path], muscles: str, repeat: int,
             "external_loads_xml": files["external_loads"], "actuators_xml": files["actuators"],
             "lowpass": LOWPASS, "start": START, "end": END,
             "use_muscle_physiology": muscles == "flv", **OPENSIM_SETTINGS}
-    wall, load, process, process_cpu = [], [], [], []
+    wall, cpu, load, process, process_cpu = [], [], [], [], []
     failures, violations = [], []
     result: dict[str, Any] = {}
     for k in range(repeat):
@@ -315,6 +315,7 @@ def run_opensim_variant(files: dict[str, Path], muscles: str, repeat: int,
         process.append(time.perf_counter() - started)
         process_cpu.append(static_targets.children_cpu_s() - cpu_started)
         wall.append(float(result["wall_time_s"]))
+        cpu.append(float(result.get("cpu_time_s", "nan")))
         load.append(float(result["load_time_s"]))
         log = run_dir / "opensim.log"
         text = log.read_text(errors="replace") if log.exists() else ""
@@ -323,6 +324,7 @@ def run_opensim_variant(files: dict[str, Path], muscles: str, repeat: int,
     return {
         "wall_time_s": wall,
         "wall_time_s_median": median(wall),
+        "cpu_time_s": cpu,
         "load_time_s": load,
         "subprocess_total_s": process,
         "subprocess_cpu_s": process_cpu,

@@ -796,7 +796,8 @@ def write_analyze_setup(task: dict, name: str, analysis_xml: str) -> Path:
     return setup
 
 
-def run_analyze_tool(task: dict, name: str, analysis_xml: str) -> tuple[float, float, Path]:
+def run_analyze_tool(task: dict, name: str, analysis_xml: str,
+                     timings: dict | None = None) -> tuple[float, float, Path]:
     """Write an AnalyzeTool setup (see :func:`write_analyze_setup`), construct it, run it.
 
     Returns
@@ -806,14 +807,20 @@ def run_analyze_tool(task: dict, name: str, analysis_xml: str) -> tuple[float, f
         filters and splines the coordinates and applies the external loads) times.
     setup : Path
         The setup file written to the output directory.
+
+    ``timings``, if given, receives ``cpu_time_s``: the process's CPU seconds in ``tool.run()``
+    (all threads), for comparisons on a loaded machine.
     """
     setup = write_analyze_setup(task, name, analysis_xml)
     t0 = time.perf_counter()
     tool = osim.AnalyzeTool(str(setup))
     load = time.perf_counter() - t0
+    cpu0 = time.process_time()
     t0 = time.perf_counter()
     ok = tool.run()
     wall = time.perf_counter() - t0
+    if timings is not None:
+        timings["cpu_time_s"] = time.process_time() - cpu0
     if ok is False:
         raise RuntimeError(f"AnalyzeTool {name} returned false; see opensim.log")
     return load, wall, setup
@@ -1022,10 +1029,11 @@ def task_static_optimization(task: dict) -> dict:
         f"{int(task.get('max_iterations', 100))}</optimizer_max_iterations>"
         "</StaticOptimization>"
     )
-    load, wall, setup = run_analyze_tool(task, "so", body)
+    timings: dict = {}
+    load, wall, setup = run_analyze_tool(task, "so", body, timings)
     outputs = analysis_outputs(task, "so", "StaticOptimization")
     outputs["setup"] = str(setup.resolve())
-    return {"load_time_s": load, "wall_time_s": wall, "outputs": outputs}
+    return {"load_time_s": load, "wall_time_s": wall, **timings, "outputs": outputs}
 
 
 def _names(value: str | list[str], keyword: str) -> str:
