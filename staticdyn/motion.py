@@ -48,12 +48,13 @@ def file_values(model: Model, table: pd.DataFrame) -> np.ndarray:
     units (degrees stay degrees); a coordinate the table lacks takes its default value (in
     degrees when the table is), read in one table lookup."""
     in_degrees = bool(table.attrs.get("in_degrees"))
-    present = [c.name for c in model.coordinates if c.name in table.columns]
+    columns = set(table.columns)
+    present = [c.name for c in model.coordinates if c.name in columns]
     values = np.empty((len(table), model.n_coordinates))
-    index = [i for i, c in enumerate(model.coordinates) if c.name in table.columns]
+    index = [i for i, c in enumerate(model.coordinates) if c.name in columns]
     values[:, index] = table[present].to_numpy(dtype=float)
     for i, c in enumerate(model.coordinates):
-        if c.name not in table.columns:
+        if c.name not in columns:
             values[:, i] = (np.rad2deg(c.default_value) if in_degrees and c.is_rotational
                             else c.default_value)
     return values
@@ -89,7 +90,7 @@ def coordinate_matrix(model: Model, table: pd.DataFrame, *, fill_missing: bool =
     if extra:
         raise DataError(f"{source}: columns not coordinates of model {model.name!r}: "
                         f"{', '.join(extra)}")
-    missing = [c for c in model.coordinate_names if c not in table.columns]
+    missing = [c for c in model.coordinate_names if c not in set(table.columns)]
     if missing and not fill_missing:
         raise DataError(f"{source}: model {model.name!r} coordinates missing from the motion: "
                         f"{', '.join(missing)}")
@@ -101,8 +102,9 @@ def coordinate_matrix(model: Model, table: pd.DataFrame, *, fill_missing: bool =
         raise DataError(f"{source}: column {model.coordinate_names[column]!r} has NaN/inf at "
                         f"time {time[bad[:, column].argmax()]:g} s")
     q = values.copy()
+    columns = set(table.columns)
     for i, coordinate in enumerate(model.coordinates):
-        if coordinate.name not in table.columns:
+        if coordinate.name not in columns:
             q[:, i] = coordinate.default_value
         elif in_degrees and coordinate.is_rotational:
             q[:, i] = np.deg2rad(values[:, i])
