@@ -90,7 +90,8 @@ def coordinate_matrix(model: Model, table: pd.DataFrame, *, fill_missing: bool =
     if extra:
         raise DataError(f"{source}: columns not coordinates of model {model.name!r}: "
                         f"{', '.join(extra)}")
-    missing = [c for c in model.coordinate_names if c not in set(table.columns)]
+    columns = set(table.columns)
+    missing = [c for c in model.coordinate_names if c not in columns]
     if missing and not fill_missing:
         raise DataError(f"{source}: model {model.name!r} coordinates missing from the motion: "
                         f"{', '.join(missing)}")
@@ -102,7 +103,6 @@ def coordinate_matrix(model: Model, table: pd.DataFrame, *, fill_missing: bool =
         raise DataError(f"{source}: column {model.coordinate_names[column]!r} has NaN/inf at "
                         f"time {time[bad[:, column].argmax()]:g} s")
     q = values.copy()
-    columns = set(table.columns)
     for i, coordinate in enumerate(model.coordinates):
         if coordinate.name not in columns:
             q[:, i] = coordinate.default_value
