@@ -116,8 +116,7 @@ def compiled_function(function: casadi.Function, key: str) -> casadi.Function | 
     mode = compile_mode()
     if mode == "off" or not cache.cache_enabled():
         return None
-    _, _, failed, lock = compiled_paths(key)
-    where = str(lock)  # per cache directory and entry
+    where = f"{cache.cache_directory()}\n{key}"  # per cache directory and entry
     now = time.monotonic()
     with _lock:
         if where in _loaded:
@@ -125,6 +124,7 @@ def compiled_function(function: casadi.Function, key: str) -> casadi.Function | 
         if now - _last_look.get(where, -1e9) < 1.0:
             return None  # a compilation under way: look again in a second
         _last_look[where] = now
+    _, _, failed, lock = compiled_paths(key)
     if function.n_instructions() < MIN_INSTRUCTIONS:
         return _remember(where, None)
     loaded = load_compiled(key)

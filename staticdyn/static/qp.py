@@ -259,11 +259,13 @@ def _solve_daqp(data: FrameData) -> QPResult:
     lowers = np.empty((n_frames, n_variables + n_rows))
     lowers[:, :n_variables] = lower_bounds
     lowers[:, n_variables:] = b_frames
+    hessian = np.zeros((n_variables, n_variables))  # DAQP reads it, never writes it
+    diagonal = np.diag_indices(n_variables)
     started = time.perf_counter()
     for k in range(n_frames):
         arguments = {} if dual is None else {"dual_start": dual}
-        solution, _, exitflag, info = daqp.solve(np.diag(hessian_diagonals[k]), f,
-                                                 a_frames[k], uppers[k],
+        hessian[diagonal] = hessian_diagonals[k]
+        solution, _, exitflag, info = daqp.solve(hessian, f, a_frames[k], uppers[k],
                                                  lowers[k], sense.copy(), **arguments)
         iterations += int(info["iterations"])
         if exitflag >= 1:
