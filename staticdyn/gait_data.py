@@ -123,16 +123,22 @@ def _crossings(time: np.ndarray, value: np.ndarray, threshold: float) -> tuple[l
     return [at(k) for k in strikes], [at(k) for k in offs]
 
 
-def gait_events(trial: Trial, threshold: float = DEFAULT_CONTACT_THRESHOLD) -> GaitEvents:
+def gait_events(trial: Trial | ExternalLoads,
+                threshold: float = DEFAULT_CONTACT_THRESHOLD) -> GaitEvents:
     """Heel strikes and toe-offs of both feet from the vertical ground reactions.
 
     Parameters
     ----------
-    trial : a trial whose ExternalLoads have one force per foot (applied to ``*_r`` / ``*_l``
-        bodies), forces in ground with y up.
+    trial : a trial, or its ExternalLoads, with one force per foot (applied to ``*_r`` /
+        ``*_l`` bodies), forces in ground with y up.
     threshold : N; contact while the vertical force exceeds it.
+
+    Raises
+    ------
+    DataError
+        When the loads have no force on a ``*_r`` or ``*_l`` body.
     """
-    loads = trial.external_loads
+    loads = trial if isinstance(trial, ExternalLoads) else trial.external_loads
     time = loads.time
     strikes, offs = {}, {}
     for side in ("right", "left"):

@@ -1,13 +1,16 @@
 """Figures of the static-vs-dynamic optimization comparison, after Anderson & Pandy (2001).
 
-Every figure shows the right leg over the full gait cycle (0–100 %, right heel strike to right
-heel strike), as A&P's Figs 3–7 do. The solutions are half cycles of a symmetric stride, so the
-second half of the cycle is the first half with right and left swapped (what
-:func:`staticdyn.gait.outputs.full_cycle` does), shifted by 50 %. The dynamic solution is
-drawn as a thick black line, the static solutions as markers: force–length–velocity
-("physiological") muscles as circles and ideal ("non-physiological") muscles as triangles, as in
-A&P's captions, with the same colours in every figure. Gait events (HS heel strike, OTO opposite
-toe off, OHS opposite heel strike, TO toe off) are thin labelled vertical lines.
+The horizontal axis is the comparison's :class:`~staticdyn.compare.timeline.Timeline`. For the
+predictive problems every figure shows the right leg over the full gait cycle (0–100 %, right
+heel strike to right heel strike), as A&P's Figs 3–7 do: the solutions are half cycles of a
+symmetric stride, so the second half of the cycle is the first half with right and left
+swapped, shifted by 50 %. For a measured trial the axis is the trial's time (s), and the
+contact forces are drawn for each leg. The dynamic solution is drawn as a thick black line,
+the static solutions as markers: force–length–velocity ("physiological") muscles as circles and
+ideal ("non-physiological") muscles as triangles, as in A&P's captions, with the same colours in
+every figure. Gait events (A&P's HS heel strike, OTO opposite toe off, OHS opposite heel strike,
+TO toe off; a trial's RHS, RTO, LHS, LTO from its force plates) are thin labelled vertical
+lines.
 
 Each ``*_figure`` function writes one PNG and returns its path.
 """
@@ -16,7 +19,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -28,12 +30,22 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from staticdyn.compare import metrics  # noqa: E402
 from staticdyn.compare.anderson_pandy_2001 import (  # noqa: E402
     DIFFERENCE_WINDOWS,
     PEAK_CONTACT_BW,
 )
-from staticdyn.gait.mirror import Mirror, mirror_name, swap_sides  # noqa: E402
+from staticdyn.compare.timeline import (  # noqa: E402, F401  (re-exported: the figures' names)
+    EVENT_KEYS,
+    EVENT_NAMES,
+    CycleClock,
+    Timeline,
+    cycle_clock,
+    full_stride,
+    gait_events,
+    right_leg_muscles,
+    timeline_of,
+)
+from staticdyn.gait.mirror import mirror_name  # noqa: E402, F401
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -56,13 +68,6 @@ STATIC_STYLES = {
 }
 EVENT_STYLE = {"color": "0.45", "lw": 0.8, "ls": "--", "zorder": 1}
 
-EVENT_KEYS = {"heel_strike_right_pct": "HS", "toe_off_left_pct": "OTO",
-              "heel_strike_left_pct": "OHS", "toe_off_right_pct": "TO"}
-"""Keys of ``ComparisonInputs.events`` and A&P's labels for them (right leg)."""
-
-EVENT_NAMES = {"HS": "heel strike", "OTO": "opposite toe off", "OHS": "opposite heel strike",
-               "TO": "toe off"}
-
 MOMENT_PANELS = (
     ("hip_flexion_r_moment", "Hip flexion (+) / extension (−)"),
     ("hip_adduction_r_moment", "Hip adduction (+) / abduction (−)"),
@@ -80,97 +85,12 @@ _MARKER_TARGET = 48
 
 
 # --------------------------------------------------------------------------------------------
-# cycle bookkeeping
-
-
-@dataclass(frozen=True)
-class CycleClock:
-    """Maps solution time onto percent of the gait cycle.
-
-    Attributes
-    ----------
-    start : float
-        Time of the first node of the half cycle (s), right heel strike.
-    half_duration : float
-        Duration of the half cycle (s); the full stride lasts twice as long.
-    """
-
-    start: float
-    half_duration: float
-
-    def percent(self, time: Sequence[float] | np.ndarray | pd.Index) -> np.ndarray:
-        """``100 (t − t0) / (2 · half_duration)``: a half cycle spans 0–50 %."""
-        return 100.0 * (np.asarray(time, dtype=float) - self.start) / (2.0 * self.half_duration)
-
-
-def cycle_clock(dynamic: pd.DataFrame) -> CycleClock:
-    """The clock of a half-cycle solution: its first node is 0 %, its last 50 %."""
-    time = dynamic.index.to_numpy(dtype=float)
-    if len(time) < 2 or not time[-1] > time[0]:
-        raise ValueError("the dynamic solution needs at least two nodes with increasing time")
-    return CycleClock(start=float(time[0]), half_duration=float(time[-1] - time[0]))
-
-
-def full_stride(table: pd.DataFrame, clock: CycleClock, mirror: Mirror | None = None
-                ) -> pd.DataFrame:
-    """A half-cycle table over the full stride, indexed by percent gait cycle.
-
-    The first half is ``table`` at ``clock.percent(time)``; the second half is ``table`` with
-    right and left columns swapped at ``percent + 50`` (a column without a mirror is repeated;
-    with a sign-aware ``mirror``, as :func:`staticdyn.gait.mirror.swap_sides`).
-    A second-half row that coincides with the last first-half row (the symmetric end node) is
-    dropped.
-    """
-    percent = clock.percent(table.index)
-    first = table.copy()
-    first.index = pd.Index(percent, name="percent_gait_cycle")
-    second = swap_sides(table, mirror)
-    second.index = pd.Index(percent + 50.0, name="percent_gait_cycle")
-    second = second[second.index > first.index.max() + 1e-9]
-    return pd.concat([first, second])
-
-
-def right_leg_muscles(names: Sequence[str]) -> list[str]:
-    """The right-side names (``_r``) in order, or all names when none is right-sided."""
-    right = [n for n in names if str(n).endswith("_r")]
-    return right or list(names)
-
-
-def gait_events(inputs: ComparisonInputs) -> dict[str, float]:
-    """Right-leg gait events over the full cycle (label → % cycle), HS at 0 and 100 %.
-
-    Taken from ``inputs.events`` (:data:`EVENT_KEYS`); a missing toe off of the right leg is the
-    left leg's plus 50 % (symmetry). Events still missing come from the half cycle's vertical
-    ground reactions (:func:`staticdyn.compare.metrics.gait_events`): OTO the left toe off, TO
-    50 % after it, OHS the left heel strike after OTO (else 50 %, the half cycle's end), HS 0 %.
-    """
-    events = {label: float(inputs.events[key]) for key, label in EVENT_KEYS.items()
-              if key in inputs.events and inputs.events[key] is not None
-              and np.isfinite(inputs.events[key])}
-    if "TO" not in events and "OTO" in events:
-        events["TO"] = events["OTO"] + 50.0
-    if len(events) < len(EVENT_KEYS) and inputs.vertical_grf is not None:
-        clock = cycle_clock(inputs.dynamic_muscle_forces)
-        measured = metrics.gait_events(inputs.vertical_grf,
-                                       clock.percent(inputs.vertical_grf.index))
-        found: dict[str, float] = {"HS": 0.0, "OHS": 50.0}
-        if "toe_off_left_pct" in measured:
-            found["OTO"] = measured["toe_off_left_pct"]
-            found["TO"] = found["OTO"] + 50.0
-            if measured.get("heel_strike_left_pct", -math.inf) > found["OTO"]:
-                found["OHS"] = measured["heel_strike_left_pct"]
-        for label, value in found.items():
-            events.setdefault(label, value)
-    events.setdefault("HS", 0.0)
-    return dict(sorted(events.items(), key=lambda item: item[1]))
-
-
-# --------------------------------------------------------------------------------------------
 # derived curves
 
 
 def _on_grid(table: pd.DataFrame, grid: np.ndarray) -> pd.DataFrame:
-    """Linear interpolation of every column of a percent-indexed table onto ``grid``."""
+    """Linear interpolation of every column of a table (indexed by the timeline's position)
+    onto ``grid``."""
     x = table.index.to_numpy(dtype=float)
     return pd.DataFrame({c: np.interp(grid, x, table[c].to_numpy(dtype=float))
                          for c in table.columns}, index=pd.Index(grid, name=table.index.name))
@@ -178,11 +98,12 @@ def _on_grid(table: pd.DataFrame, grid: np.ndarray) -> pd.DataFrame:
 
 def force_over_f0(inputs: ComparisonInputs, muscles: Sequence[str]
                   ) -> dict[str, pd.DataFrame]:
-    """Dynamic and static muscle forces / F0 over the full stride, percent index.
+    """Dynamic and static muscle forces / F0 on the comparison's timeline: over the full
+    stride (percent index) for a half cycle, over the time of a trial.
 
     Returns ``{"dynamic": ..., "ideal": ..., "flv": ...}`` with the ``muscles`` columns.
     """
-    clock = cycle_clock(inputs.dynamic_muscle_forces)
+    timeline = timeline_of(inputs)
     missing = [m for m in muscles if m not in inputs.max_isometric_force]
     if missing:
         raise KeyError(f"no maximum isometric force for {', '.join(missing)}")
@@ -193,22 +114,24 @@ def force_over_f0(inputs: ComparisonInputs, muscles: Sequence[str]
         absent = [m for m in muscles if m not in table.columns]
         if absent:
             raise KeyError(f"{solution} muscle forces lack {', '.join(absent)}")
-        stride = full_stride(table, clock)[list(muscles)]
+        stride = timeline.over(table)[list(muscles)]
         out[solution] = stride / f0
     return out
 
 
 def difference_curves(inputs: ComparisonInputs, muscles: Sequence[str] | None = None
                       ) -> pd.DataFrame:
-    """Mean over muscles of |F_static − F_dynamic| / F0 along the full cycle.
+    """Mean over muscles of |F_static − F_dynamic| / F0 along the cycle (or the trial).
 
     The dynamic forces are interpolated onto the static frames. Columns ``ideal`` and ``flv``
     (each static solution against the dynamic one) and ``flv_vs_ideal`` (|F_flv − F_ideal|/F0),
-    index percent gait cycle (the ideal solution's frames). ``muscles`` defaults to the
-    right-leg muscles, which over the full stride are every muscle of the half cycle.
+    index the timeline's position (percent gait cycle, or time in s; the ideal solution's
+    frames). ``muscles`` defaults to :meth:`Timeline.muscles`: the right-leg muscles over a
+    cycle, which over the full stride are every muscle of the half cycle; all of a trial's.
     """
+    timeline = timeline_of(inputs)
     if muscles is None:
-        muscles = right_leg_muscles(list(inputs.dynamic_muscle_forces.columns))
+        muscles = timeline.muscles(list(inputs.dynamic_muscle_forces.columns))
     forces = force_over_f0(inputs, muscles)
     grid = forces["ideal"].index.to_numpy(dtype=float)
     dynamic = _on_grid(forces["dynamic"], grid).to_numpy()
@@ -217,7 +140,8 @@ def difference_curves(inputs: ComparisonInputs, muscles: Sequence[str] | None = 
     return pd.DataFrame({"ideal": np.abs(ideal - dynamic).mean(axis=1),
                          "flv": np.abs(flv - dynamic).mean(axis=1),
                          "flv_vs_ideal": np.abs(flv - ideal).mean(axis=1)},
-                        index=pd.Index(grid, name="percent_gait_cycle"))
+                        index=pd.Index(grid, name="percent_gait_cycle" if timeline.is_cycle
+                                       else "time"))
 
 
 def static_rms_between(inputs: ComparisonInputs) -> pd.Series:
@@ -256,45 +180,45 @@ def _draw_solutions(ax: Axes, curves: dict[str, pd.Series]) -> None:
                     **STATIC_STYLES[solution])
 
 
-def _draw_events(ax: Axes, events: dict[str, float], *, labels: bool = True,
+def _draw_events(ax: Axes, timeline: Timeline, *, labels: bool = True,
                  fontsize: float = 7.0) -> None:
     """Thin dashed vertical lines at the gait events, labelled just inside the top."""
     transform = ax.get_xaxis_transform()
-    for label, percent in {**events, "HS ": 100.0}.items():
-        if not 0.0 <= percent <= 100.0:
+    first, last = timeline.limits
+    width = last - first
+    for label, position in timeline.drawn_events():
+        if not first <= position <= last:
             continue
-        ax.axvline(percent, **EVENT_STYLE)
+        ax.axvline(position, **EVENT_STYLE)
         if labels:
-            ha = "left" if percent < 2 else "right" if percent > 98 else "center"
-            ax.text(percent + (0.8 if ha == "left" else -0.8 if ha == "right" else 0), 0.985,
-                    label.strip(), transform=transform, ha=ha, va="top", fontsize=fontsize,
-                    color="0.3", bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
-                                       "alpha": 0.8}, zorder=5)
+            fraction = (position - first) / width
+            ha = "left" if fraction < 0.02 else "right" if fraction > 0.98 else "center"
+            shift = 0.008 * width * (1 if ha == "left" else -1 if ha == "right" else 0)
+            ax.text(position + shift, 0.985, label, transform=transform, ha=ha, va="top",
+                    fontsize=fontsize, color="0.3",
+                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
+                          "alpha": 0.8}, zorder=5)
 
 
-def _cycle_axis(ax: Axes, *, xlabel: bool = True) -> None:
-    ax.set_xlim(0, 100)
-    ax.set_xticks(np.arange(0, 101, 20))
+def _axis(ax: Axes, timeline: Timeline, *, xlabel: bool = True) -> None:
+    """The timeline's limits, ticks (every 20 % of a cycle) and label."""
+    ax.set_xlim(*timeline.limits)
+    if timeline.is_cycle:
+        ax.set_xticks(np.arange(0, 101, 20))
     ax.grid(alpha=0.25, lw=0.6)
     if xlabel:  # also under a panel whose lower neighbour is an empty grid slot
-        ax.set_xlabel("gait cycle (%)")
+        ax.set_xlabel(timeline.axis_label)
         ax.tick_params(labelbottom=True)
 
 
-def _events_footnote(events: dict[str, float]) -> str:
-    names = ", ".join(f"{label} {EVENT_NAMES[label]} ({value:.0f} %)"
-                      for label, value in events.items() if label in EVENT_NAMES)
-    return f"Right leg; gait events: {names}."
-
-
-def _finish(fig: plt.Figure, axes: Axes, title: str, events: dict[str, float], *,
+def _finish(fig: plt.Figure, axes: Axes, title: str, timeline: Timeline, *,
             ncol: int = 3, rename: dict[str, str] | None = None) -> None:
     """Title on top; one legend for the figure below the panels, titled with the gait events."""
     handles, labels = axes.get_legend_handles_labels()
     labels = [(rename or {}).get(label, label) for label in labels]
     fig.suptitle(title, fontsize=11)
     fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False,
-               fontsize=9, title=_events_footnote(events), title_fontsize=8)
+               fontsize=9, title=timeline.footnote(), title_fontsize=8)
 
 
 def _save(fig: plt.Figure, path: str | Path, dpi: int = 120) -> Path:
@@ -323,22 +247,22 @@ def _title_name(muscle: str, strip_side: bool) -> str:
 
 
 def joint_moments_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
-    """Hip, knee and ankle muscle moments of the dynamic solution, right leg, full cycle
-    (A&P Figs 3–4), in N m per kg body mass (body mass = body weight / g).
+    """Hip, knee and ankle joint moments, right leg (A&P Figs 3–4), in N m per kg body mass
+    (body mass = body weight / g), on the comparison's timeline.
 
-    These moments, Σ F r of the dynamic solution's muscles, are the input of both static
-    optimization problems (A&P Eq. 13). Panels are the right-leg coordinates of
-    :data:`MOMENT_PANELS` the model has.
+    For a predictive half cycle these are the muscle moments Σ F r of the dynamic solution,
+    the input of both static optimization problems (A&P Eq. 13); for a measured trial the
+    inverse-dynamics moments, which the dynamic and both static solutions meet. Panels are the
+    right-leg coordinates of :data:`MOMENT_PANELS` the model has.
     """
-    clock = cycle_clock(inputs.dynamic_muscle_forces)
+    timeline = timeline_of(inputs)
     moments = inputs.dynamic_joint_moments
     panels = [(c, t) for c, t in MOMENT_PANELS if c in moments.columns]
     if not panels:
         raise KeyError("dynamic_joint_moments has none of "
                        + ", ".join(c for c, _ in MOMENT_PANELS))
-    stride = full_stride(moments, clock)
+    stride = timeline.over(moments)
     mass = inputs.body_weight / GRAVITY
-    events = gait_events(inputs)
     ncols = min(len(panels), 3)
     nrows = math.ceil(len(panels) / ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.2 * nrows + 0.7),
@@ -346,8 +270,8 @@ def joint_moments_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
     for i, (ax, (column, title)) in enumerate(zip(axes.flat, panels, strict=False)):
         ax.axhline(0.0, color="0.6", lw=0.7, zorder=1)
         _draw_solutions(ax, {"dynamic": stride[column] / mass})
-        _draw_events(ax, events)
-        _cycle_axis(ax, xlabel=i >= len(panels) - ncols)
+        _draw_events(ax, timeline)
+        _axis(ax, timeline, xlabel=i >= len(panels) - ncols)
         ax.set_title(title, fontsize=10)
         ax.set_ylabel("moment (N m/kg)")
         bottom, top = ax.get_ylim()
@@ -355,36 +279,41 @@ def joint_moments_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
     for ax in axes.flat[len(panels):]:
         ax.set_visible(False)
     label = SOLUTION_LABELS["dynamic"]
-    _finish(fig, axes.flat[0], f"Joint moments of the dynamic solution — {inputs.model_name} "
-            f"(per kg body mass, {mass:.1f} kg)", events,
-            rename={label: f"{label} (muscle moments, the input of static optimization)"})
+    if timeline.is_cycle:
+        title = f"Joint moments of the dynamic solution — {inputs.model_name}"
+        legend = f"{label} (muscle moments, the input of static optimization)"
+    else:
+        title = f"Joint moments by inverse dynamics — {inputs.model_name}"
+        legend = "inverse dynamics (the moments the dynamic and static solutions meet)"
+    _finish(fig, axes.flat[0], f"{title} (per kg body mass, {mass:.1f} kg)", timeline,
+            rename={label: legend})
     return _save(fig, path)
 
 
 def muscle_forces_figure(inputs: ComparisonInputs, path: str | Path,
                          muscles: Sequence[str] | None = None, *, title: str | None = None
                          ) -> Path:
-    """One panel per muscle: force / F0 over the full cycle, the dynamic solution as a line
-    and the two static solutions as markers (A&P Figs 5–6).
+    """One panel per muscle: force / F0 on the comparison's timeline, the dynamic solution as
+    a line and the two static solutions as markers (A&P Figs 5–6).
 
     Parameters
     ----------
     inputs : ComparisonInputs
     path : path of the PNG.
-    muscles : muscles to draw, in order; default every right-leg (``_r``) muscle. Each is
-        drawn over the right leg's cycle: its own force in the first half, its contralateral
-        twin's in the second (symmetric stride).
+    muscles : muscles to draw, in order; default every right-leg (``_r``) muscle. Over a
+        half cycle each is drawn over the right leg's cycle: its own force in the first half,
+        its contralateral twin's in the second (symmetric stride); over a trial, as measured.
     title : figure title; default names the model.
 
     Each panel's force axis spans F0 or F0/2 (as A&P's), or more when a force exceeds F0.
     """
+    timeline = timeline_of(inputs)
     if muscles is None:
         muscles = right_leg_muscles(list(inputs.dynamic_muscle_forces.columns))
     muscles = list(muscles)
     if not muscles:
         raise ValueError("no muscles to draw")
     forces = force_over_f0(inputs, muscles)
-    events = gait_events(inputs)
     n = len(muscles)
     ncols = 3 if n <= 9 else 4 if n <= 16 else 5
     nrows = math.ceil(n / ncols)
@@ -396,8 +325,8 @@ def muscle_forces_figure(inputs: ComparisonInputs, path: str | Path,
         peak = max(float(np.nanmax(c.to_numpy())) for c in curves.values())
         low = min(0.0, min(float(np.nanmin(c.to_numpy())) for c in curves.values()))
         _draw_solutions(ax, curves)
-        _draw_events(ax, events, fontsize=6.0)
-        _cycle_axis(ax, xlabel=i >= n - ncols)
+        _draw_events(ax, timeline, fontsize=6.0)
+        _axis(ax, timeline, xlabel=i >= n - ncols)
         scale = _half_f0_scale(peak)
         ax.set_ylim(low, 1.12 * scale)  # headroom for the event labels
         ax.set_yticks(np.linspace(0.0, scale, 6) if scale in (0.5, 1.0)
@@ -411,67 +340,77 @@ def muscle_forces_figure(inputs: ComparisonInputs, path: str | Path,
         ax.set_visible(False)
     side = "right leg, " if strip else ""
     _finish(fig, axes.flat[0], title or f"Muscle forces / max. isometric force F0 — "
-            f"{inputs.model_name} ({side}full gait cycle)", events)
+            f"{inputs.model_name} ({side}{timeline.span})", timeline)
     return _save(fig, path)
 
 
 def contact_forces_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
-    """Resultant hip, knee and ankle contact forces (body weights), right leg, full cycle, for
-    the three solutions (A&P Fig. 7), with A&P's peaks (4.0 / 2.7 / 6.0 BW, their 3-D
-    54-muscle model) as a labelled dotted reference line in each panel."""
-    clock = cycle_clock(inputs.dynamic_muscle_forces)
-    events = gait_events(inputs)
-    strides = {s: full_stride(t, clock) for s, t in inputs.contact_bw.items()}
+    """Resultant hip, knee and ankle contact forces (body weights) of the three solutions
+    (A&P Fig. 7), with A&P's peaks (4.0 / 2.7 / 6.0 BW, their 3-D 54-muscle model) as a
+    labelled dotted reference line in each panel: the right leg over the full cycle of a half
+    cycle; a row per leg (right, left) over a trial."""
+    timeline = timeline_of(inputs)
+    strides = {s: timeline.over(t) for s, t in inputs.contact_bw.items()}
     joints = [j for j in CONTACT_JOINTS if f"{j}_r" in strides["dynamic"].columns]
     if not joints:
         raise KeyError("contact_bw['dynamic'] has none of hip_r, knee_r, ankle_r")
-    fig, axes = plt.subplots(1, len(joints), figsize=(4.3 * len(joints), 4.0), squeeze=False,
-                             constrained_layout=True)
-    for ax, joint in zip(axes.flat, joints, strict=True):
-        column = f"{joint}_r"
-        curves = {s: t[column] for s, t in strides.items() if column in t.columns}
-        _draw_solutions(ax, curves)
-        _draw_events(ax, events)
-        _cycle_axis(ax)
-        reference = PEAK_CONTACT_BW[joint]
-        ax.axhline(reference, color="0.25", lw=1.1, ls=":", zorder=2)
-        ax.text(98.5, reference, f"A&P 2001 peak (3-D): {reference:.1f} BW", ha="right",
-                va="bottom", fontsize=7.5, color="0.2", zorder=6,
-                bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})
-        peaks = ", ".join(f"{'FLV' if s == 'flv' else s} {float(c.max()):.2f}"
-                          for s, c in curves.items())
-        top = max(reference, max(float(c.max()) for c in curves.values()))
-        ax.set_ylim(0, 1.15 * top)
-        ax.set_title(f"{joint.capitalize()} contact force\n", fontsize=10)
-        ax.text(0.5, 1.015, f"peak (BW): {peaks}", transform=ax.transAxes, ha="center",
-                va="bottom", fontsize=8, color="0.25")
-        ax.set_ylabel("resultant contact force (BW)")
+    legs = [leg for leg in timeline.legs if f"{joints[0]}_{leg}" in strides["dynamic"].columns]
+    fig, axes = plt.subplots(len(legs), len(joints), figsize=(4.3 * len(joints),
+                                                               0.6 + 3.4 * len(legs)),
+                             squeeze=False, sharex=True, constrained_layout=True)
+    for row, leg in enumerate(legs):
+        for ax, joint in zip(axes[row], joints, strict=True):
+            column = f"{joint}_{leg}"
+            curves = {s: t[column] for s, t in strides.items() if column in t.columns}
+            _draw_solutions(ax, curves)
+            _draw_events(ax, timeline)
+            _axis(ax, timeline, xlabel=row == len(legs) - 1)
+            reference = PEAK_CONTACT_BW[joint]
+            ax.axhline(reference, color="0.25", lw=1.1, ls=":", zorder=2)
+            ax.text(0.985, reference, f"A&P 2001 peak (3-D): {reference:.1f} BW", ha="right",
+                    va="bottom", fontsize=7.5, color="0.2", zorder=6,
+                    transform=ax.get_yaxis_transform(),
+                    bbox={"boxstyle": "square,pad=0.15", "fc": "white", "ec": "none",
+                          "alpha": 0.85})
+            peaks = ", ".join(f"{'FLV' if s == 'flv' else s} {float(c.max()):.2f}"
+                              for s, c in curves.items())
+            top = max(reference, max(float(c.max()) for c in curves.values()))
+            ax.set_ylim(0, 1.15 * top)
+            side = "" if len(legs) == 1 else (", right" if leg == "r" else ", left")
+            ax.set_title(f"{joint.capitalize()} contact force{side}\n", fontsize=10)
+            ax.text(0.5, 1.015, f"peak (BW): {peaks}", transform=ax.transAxes, ha="center",
+                    va="bottom", fontsize=8, color="0.25")
+            ax.set_ylabel("resultant contact force (BW)")
     _finish(fig, axes.flat[0], f"Joint contact forces in body weights — {inputs.model_name} "
-            f"(BW = {inputs.body_weight:.0f} N)", events)
+            f"(BW = {inputs.body_weight:.0f} N)", timeline)
     return _save(fig, path)
 
 
 def differences_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
-    """Mean over the right-leg muscles of |F_static − F_dynamic| / F0 along the cycle, for
-    both static solutions, and |F_flv − F_ideal| / F0 for reference; the windows of
-    ``inputs.difference_windows`` are shaded and A&P's (0–30 %, 55–62 %) hatched."""
+    """Mean over the muscles (:meth:`Timeline.muscles`) of |F_static − F_dynamic| / F0 along
+    the cycle or the trial, for both static solutions, and |F_flv − F_ideal| / F0 for
+    reference; the windows of ``inputs.difference_windows`` are shaded and, over a cycle,
+    A&P's (0–30 %, 55–62 %) hatched."""
+    timeline = timeline_of(inputs)
     curves = difference_curves(inputs)
-    events = gait_events(inputs)
     fig, ax = plt.subplots(figsize=(10, 4.3), constrained_layout=True)
     top = 1.5 * float(curves.to_numpy().max()) if len(curves) else 1.0
     windows = inputs.difference_windows
+    first, last = f"start_{timeline.suffix}", f"end_{timeline.suffix}"
     for i, (label, row) in enumerate(windows.iterrows()):
-        ax.axvspan(row["start_pct"], row["end_pct"], color="#F0E442", alpha=0.35, lw=0,
+        ax.axvspan(row[first], row[last], color="#F0E442", alpha=0.35, lw=0,
                    zorder=0, label="largest static–dynamic difference (this study)"
                    if i == 0 else None)
-        ax.text(0.5 * (row["start_pct"] + row["end_pct"]), 0.91, f"{label}\n"
+        ax.text(0.5 * (row[first] + row[last]), 0.91, f"{label}\n"
                 f"mean {row['mean_abs_difference_over_f0']:.3g} F0",
                 transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=7.5,
                 color="0.2", zorder=6, bbox={"boxstyle": "round,pad=0.2", "fc": "white",
                                              "ec": "none", "alpha": 0.85})
-    for i, (start, end) in enumerate(DIFFERENCE_WINDOWS):
-        ax.axvspan(start, end, ymin=0, ymax=0.05, fc="none", ec="0.35", hatch="////", lw=0.8,
-                   zorder=2, label="A&P 2001 windows (0–30 %, 55–62 %)" if i == 0 else None)
+    if timeline.is_cycle:
+        for i, (start, end) in enumerate(DIFFERENCE_WINDOWS):
+            ax.axvspan(start, end, ymin=0, ymax=0.05, fc="none", ec="0.35", hatch="////",
+                       lw=0.8, zorder=2,
+                       label="A&P 2001 windows (0–30 %, 55–62 %)" if i == 0 else None)
     ax.plot(curves.index, curves["flv_vs_ideal"], color="0.55", lw=1.2, ls="-.", zorder=2,
             label="|FLV − ideal| (static vs static)")
     for solution in ("flv", "ideal"):
@@ -479,18 +418,19 @@ def differences_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
         ax.plot(curves.index, curves[solution],
                 markevery=_markevery(len(curves), offset=solution == "ideal"),
                 label=f"|{'FLV' if solution == 'flv' else 'ideal'} − dynamic|", **style)
-    _draw_events(ax, events)
-    _cycle_axis(ax)
+    _draw_events(ax, timeline)
+    _axis(ax, timeline)
     ax.set_ylim(0, top)
     ax.set_ylabel("mean |ΔF| / F0 over muscles")
-    n = len(right_leg_muscles(list(inputs.dynamic_muscle_forces.columns)))
+    n = len(timeline.muscles(list(inputs.dynamic_muscle_forces.columns)))
+    which = "right-leg muscles" if timeline.is_cycle else "muscles"
     _finish(fig, ax, f"Where static and dynamic muscle forces differ — {inputs.model_name} "
-            f"(mean over {n} right-leg muscles)", events)
+            f"(mean over {n} {which})", timeline)
     return _save(fig, path)
 
 
 __all__ = [
-    "CycleClock", "contact_forces_figure",
+    "CycleClock", "Timeline", "contact_forces_figure",
     "cycle_clock", "difference_curves", "differences_figure",
     "force_over_f0", "full_stride", "gait_events", "joint_moments_figure", "mirror_name",
     "muscle_forces_figure", "right_leg_muscles", "static_rms_between",

@@ -17,8 +17,10 @@ import pandas as pd
 class ComparisonInputs:
     """Everything the comparison report shows, computed by the pipeline.
 
-    All DataFrames are indexed by time (s) over the solved half cycle, unless stated otherwise;
-    percent gait cycle is ``100 (t − t0) / (2 · half-cycle duration)``.
+    All DataFrames are indexed by time (s) over the solved half cycle (or the measured trial),
+    unless stated otherwise; percent gait cycle is ``100 (t − t0) / (2 · half-cycle
+    duration)``. Positions in the tables are % gait cycle (columns ``*_pct``) for a half cycle,
+    the trial's time (columns ``*_s``, s) for a measured trial (``timeline``).
 
     Attributes
     ----------
@@ -32,11 +34,13 @@ class ComparisonInputs:
     static_muscle_forces : dict
         ``{"ideal": ..., "flv": ...}``, (n_frames, n_muscles) N.
     dynamic_joint_moments : DataFrame
-        (n_nodes, n_coordinates) N m, ``<coordinate>_moment`` columns.
+        (n_nodes, n_coordinates) N m, ``<coordinate>_moment`` columns: the dynamic solution's
+        muscle moments (half cycle), or the inverse-dynamics moments every solution meets
+        (measured trial).
     contact_bw : dict
         ``{"dynamic", "ideal", "flv"}`` → DataFrame with ``hip_r``, ``hip_l``, ``knee_r``,
         ``knee_l``, ``ankle_r``, ``ankle_l``: resultant joint contact force, body weights.
-    vertical_grf : DataFrame
+    vertical_grf : DataFrame or None
         (n_nodes, 2) N, columns ``right``, ``left``.
     muscle_table : DataFrame
         Index muscle; rms_over_f0_ideal, rms_over_f0_flv, correlation_ideal, correlation_flv,
@@ -49,7 +53,8 @@ class ComparisonInputs:
         Index solution (dynamic, ideal, flv); solve_seconds, iterations, status, max_residual.
     events : dict
         ``heel_strike_right_pct``, ``toe_off_left_pct``, ``heel_strike_left_pct``,
-        ``toe_off_right_pct`` (% gait cycle).
+        ``toe_off_right_pct`` (% gait cycle); for a measured trial
+        ``heel_strike_right_s``, ... (s, :func:`staticdyn.compare.timeline.trial_events`).
     difference_windows : DataFrame
         Index window label; start_pct, end_pct, mean_abs_difference_over_f0.
     summary : dict
@@ -71,6 +76,15 @@ class ComparisonInputs:
     dynamic_directory : Path or None
         The directory the dynamic solution was written to when the comparison solved it (the
         report copies it into ``dynamic/``); None when it was read from a user's directory.
+    timeline : Timeline or None
+        The horizontal axis (:class:`staticdyn.compare.timeline.Timeline`); None for a half
+        gait cycle (its timeline follows from ``events`` and the nodes), a ``trial`` timeline
+        for a measured trial.
+    protocol : list of str or None
+        The protocol section's items (HTML); None for the A&P predictive protocol.
+    solution_directories : dict
+        Name → directory of solution files (``staticdyn static`` / ``dynamic-inverse``
+        outputs) the report copies in as ``<name>/``.
     """
 
     model_name: str
@@ -93,6 +107,9 @@ class ComparisonInputs:
     measured: Any = None  # staticdyn.compare.measured.MeasuredComparison
     dynamic_summary: dict = field(default_factory=dict)
     dynamic_directory: Path | None = None
+    timeline: Any = None  # staticdyn.compare.timeline.Timeline
+    protocol: list[str] | None = None
+    solution_directories: dict[str, Path] = field(default_factory=dict)
 
 
 __all__ = ["ComparisonInputs"]

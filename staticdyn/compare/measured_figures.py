@@ -14,15 +14,9 @@ from typing import TYPE_CHECKING
 
 import matplotlib.pyplot as plt
 
-from staticdyn.compare.figures import (
-    DYNAMIC_STYLE,
-    _cycle_axis,
-    _draw_events,
-    _finish,
-    _save,
-    gait_events,
-)
+from staticdyn.compare.figures import DYNAMIC_STYLE, _axis, _draw_events, _finish, _save
 from staticdyn.compare.measured import ANGLE_TITLES, GRF_TITLES
+from staticdyn.compare.timeline import cycle_timeline
 
 if TYPE_CHECKING:
     from staticdyn.compare.inputs import ComparisonInputs
@@ -47,15 +41,15 @@ def joint_angles_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
     if measured is None:
         raise ValueError("the comparison has no measured walk to draw (3-D problems only)")
     names = [n for n in ANGLE_TITLES if n in measured.angles.columns.get_level_values(0)]
-    events = gait_events(inputs)
+    timeline = cycle_timeline(inputs)
     ncols = 3
     nrows = math.ceil(len(names) / ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.1 * nrows + 0.8),
                              squeeze=False, sharex=True, constrained_layout=True)
     for i, (ax, name) in enumerate(zip(axes.flat, names, strict=False)):
         _panel(ax, measured.angles, name, "°", measured.table.loc[name])
-        _draw_events(ax, events)
-        _cycle_axis(ax, xlabel=i >= len(names) - ncols)
+        _draw_events(ax, timeline)
+        _axis(ax, timeline, xlabel=i >= len(names) - ncols)
         ax.set_title(ANGLE_TITLES[name], fontsize=10)
         ax.set_ylabel("angle (deg)")
         bottom, top = ax.get_ylim()
@@ -63,7 +57,7 @@ def joint_angles_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
     for ax in axes.flat[len(names):]:
         ax.set_visible(False)
     _finish(fig, axes.flat[0], f"Joint angles, predicted vs measured — {inputs.model_name}",
-            events, ncol=2)
+            timeline, ncol=2)
     return _save(fig, path)
 
 
@@ -73,7 +67,7 @@ def ground_reactions_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
     measured = inputs.measured
     if measured is None:
         raise ValueError("the comparison has no measured walk to draw (3-D problems only)")
-    events = gait_events(inputs)
+    timeline = cycle_timeline(inputs)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.1), squeeze=False, constrained_layout=True)
     for ax, name in zip(axes.flat, GRF_TITLES, strict=True):
         ax.axhline(0.0, color="0.6", lw=0.7, zorder=1)
@@ -81,14 +75,14 @@ def ground_reactions_figure(inputs: ComparisonInputs, path: str | Path) -> Path:
             ax.axhline(1.0, color="0.25", lw=0.9, ls=":", zorder=1)
             ax.text(99, 1.0, "1 BW", ha="right", va="bottom", fontsize=7.5, color="0.25")
         _panel(ax, measured.ground_reactions, name, "BW", measured.table.loc[name])
-        _draw_events(ax, events)
-        _cycle_axis(ax)
+        _draw_events(ax, timeline)
+        _axis(ax, timeline)
         ax.set_title(GRF_TITLES[name], fontsize=10)
         ax.set_ylabel("force (BW)")
         bottom, top = ax.get_ylim()
         ax.set_ylim(bottom, top + 0.12 * (top - bottom))
     _finish(fig, axes.flat[0], f"Ground reactions, predicted vs force plates — "
-            f"{inputs.model_name} (BW = {inputs.body_weight:.0f} N)", events, ncol=2)
+            f"{inputs.model_name} (BW = {inputs.body_weight:.0f} N)", timeline, ncol=2)
     return _save(fig, path)
 
 

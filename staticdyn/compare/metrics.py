@@ -1,4 +1,9 @@
-"""Comparison metrics of static and dynamic solutions (Anderson & Pandy 2001 §3)."""
+"""Comparison metrics of static and dynamic solutions (Anderson & Pandy 2001 §3).
+
+Positions along the movement are percent of the gait cycle for a symmetric half cycle (columns
+``*_pct``; the right leg's full cycle from the half cycle by :func:`right_leg_cycle`) or, with
+``half_cycle=False``, the times of a measured trial (columns ``*_s``; each leg its own data).
+"""
 
 from __future__ import annotations
 
@@ -13,17 +18,24 @@ def percent_cycle(time: np.ndarray, t0: float, half_cycle: float) -> np.ndarray:
     return 50.0 * (np.asarray(time) - t0) / half_cycle
 
 
-def muscle_table(dynamic: pd.DataFrame, static: dict[str, pd.DataFrame],
-                 f0: dict[str, float], percent: np.ndarray) -> pd.DataFrame:
-    """Per muscle: RMS(F_static − F_dynamic)/F0, correlation, peaks (N) and their timing (%).
+def _suffix(half_cycle: bool) -> str:
+    return "pct" if half_cycle else "s"
 
-    All tables on the same frames (``percent``, % cycle).
+
+def muscle_table(dynamic: pd.DataFrame, static: dict[str, pd.DataFrame],
+                 f0: dict[str, float], percent: np.ndarray, *,
+                 half_cycle: bool = True) -> pd.DataFrame:
+    """Per muscle: RMS(F_static − F_dynamic)/F0, correlation, peaks (N) and their timing
+    (``peak_time_<solution>_pct``, % cycle; ``_s``, s, with ``half_cycle=False``).
+
+    All tables on the same frames (``percent``: % cycle, or the trial's times in s).
     """
+    unit = _suffix(half_cycle)
     rows = {}
     for muscle in dynamic.columns:
         d = dynamic[muscle].to_numpy()
         row = {"peak_dynamic_n": float(d.max()),
-               "peak_time_dynamic_pct": float(percent[int(np.argmax(d))])}
+               f"peak_time_dynamic_{unit}": float(percent[int(np.argmax(d))])}
         for label, table in static.items():
             s = table[muscle].to_numpy()
             row[f"rms_over_f0_{label}"] = float(np.sqrt(np.mean((s - d) ** 2)) / f0[muscle])
@@ -32,11 +44,11 @@ def muscle_table(dynamic: pd.DataFrame, static: dict[str, pd.DataFrame],
             else:
                 row[f"correlation_{label}"] = float("nan")
             row[f"peak_{label}_n"] = float(s.max())
-            row[f"peak_time_{label}_pct"] = float(percent[int(np.argmax(s))])
+            row[f"peak_time_{label}_{unit}"] = float(percent[int(np.argmax(s))])
         rows[muscle] = row
     columns = ["rms_over_f0_ideal", "rms_over_f0_flv", "correlation_ideal", "correlation_flv",
-               "peak_dynamic_n", "peak_ideal_n", "peak_flv_n", "peak_time_dynamic_pct",
-               "peak_time_ideal_pct", "peak_time_flv_pct"]
+               "peak_dynamic_n", "peak_ideal_n", "peak_flv_n", f"peak_time_dynamic_{unit}",
+               f"peak_time_ideal_{unit}", f"peak_time_flv_{unit}"]
     table = pd.DataFrame.from_dict(rows, orient="index")
     return table[[c for c in columns if c in table.columns]]
 
@@ -60,10 +72,13 @@ def right_leg_cycle(table: pd.DataFrame, percent: np.ndarray) -> tuple[pd.DataFr
     return pd.DataFrame(values, columns=right), cycle
 
 
-def contact_table(contact: dict[str, pd.DataFrame], percent: np.ndarray) -> pd.DataFrame:
+def contact_table(contact: dict[str, pd.DataFrame], percent: np.ndarray, *,
+                  half_cycle: bool = True) -> pd.DataFrame:
     """Per joint (hip, knee, ankle; both legs pooled): peaks (BW), RMS differences of the static
-    solutions from the dynamic one (BW) and where in the right leg's gait cycle the difference
-    peaks (%, 0-100, :func:`right_leg_cycle`)."""
+    solutions from the dynamic one (BW) and where the difference peaks: in the right leg's gait
+    cycle (``largest_difference_pct``, %, 0-100, :func:`right_leg_cycle`), or, with
+    ``half_cycle=False``, at which time of the trial, either leg (``largest_difference_s``)."""
+    unit = _suffix(half_cycle)
     rows = {}
     for joint in ("hip", "knee", "ankle"):
         columns = [c for c in contact["dynamic"].columns if c.startswith(joint + "_")]
@@ -78,11 +93,12 @@ def contact_table(contact: dict[str, pd.DataFrame], percent: np.ndarray) -> pd.D
             difference = np.asarray(difference)
             row[f"rms_{label}_bw"] = float(np.sqrt(np.mean(difference ** 2)))
             cycle, cycle_percent = right_leg_cycle(
-                pd.DataFrame(np.abs(difference), columns=columns), percent)
+                pd.DataFrame(np.abs(difference), columns=columns), percent) if half_cycle \
+                else (pd.DataFrame(np.abs(difference)), np.asarray(percent, dtype=float))
             peak = cycle.to_numpy().max(axis=1)
             if peak.max() >= worst:
                 worst = float(peak.max())
-                row["largest_difference_pct"] = float(cycle_percent[int(np.argmax(peak))])
+                row[f"largest_difference_{unit}"] = float(cycle_percent[int(np.argmax(peak))])
         rows[joint] = row
     return pd.DataFrame.from_dict(rows, orient="index")
 
@@ -97,14 +113,22 @@ def difference_curve(dynamic: pd.DataFrame, static: pd.DataFrame,
 
 def difference_windows(dynamic: pd.DataFrame, static: dict[str, pd.DataFrame],
                        f0: dict[str, float], percent: np.ndarray,
-                       count: int = 2) -> pd.DataFrame:
+                       count: int = 2, *, half_cycle: bool = True) -> pd.DataFrame:
     """The ``count`` stretches of the right leg's gait cycle (%, 0-100, from the symmetric half
-    cycle by :func:`right_leg_cycle`) where static and dynamic forces differ most: contiguous
-    frames where the mean |ΔF|/F0 (both static solutions averaged) exceeds its 75th
-    percentile, ranked by their mean difference."""
-    dynamic_cycle, cycle_percent = right_leg_cycle(dynamic, percent)
-    curve = np.mean([difference_curve(dynamic_cycle,
-                                      right_leg_cycle(table[dynamic.columns], percent)[0], f0)
+    cycle by :func:`right_leg_cycle`; ``start_pct``, ``end_pct``) — or, with
+    ``half_cycle=False``, of the trial's time (s; ``start_s``, ``end_s``; the mean over all
+    muscles) — where static and dynamic forces differ most: contiguous frames where the mean
+    |ΔF|/F0 (both static solutions averaged) exceeds its 75th percentile, ranked by their mean
+    difference."""
+    unit = _suffix(half_cycle)
+
+    def along(table: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray]:
+        if half_cycle:
+            return right_leg_cycle(table, percent)
+        return table, np.asarray(percent, dtype=float)
+
+    dynamic_cycle, cycle_percent = along(dynamic)
+    curve = np.mean([difference_curve(dynamic_cycle, along(table[dynamic.columns])[0], f0)
                      for table in static.values()], axis=0)
     percent = cycle_percent
     above = curve > np.percentile(curve, 75)
@@ -118,12 +142,14 @@ def difference_windows(dynamic: pd.DataFrame, static: dict[str, pd.DataFrame],
             start = None
     rows = []
     for first, last in windows:
-        rows.append({"start_pct": float(percent[first]), "end_pct": float(percent[last]),
+        rows.append({f"start_{unit}": float(percent[first]),
+                     f"end_{unit}": float(percent[last]),
                      "mean_abs_difference_over_f0": float(curve[first:last + 1].mean())})
     rows.sort(key=lambda r: -r["mean_abs_difference_over_f0"])
     table = pd.DataFrame(rows[:count])
     if table.empty:
-        return pd.DataFrame(columns=["start_pct", "end_pct", "mean_abs_difference_over_f0"])
+        return pd.DataFrame(columns=[f"start_{unit}", f"end_{unit}",
+                                     "mean_abs_difference_over_f0"])
     table.index = [f"window {i + 1}" for i in range(len(table))]
     return table
 

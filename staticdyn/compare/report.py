@@ -9,7 +9,10 @@ directory::
         figures/*.png     the same figures as files (with the dynamic solution's directory
                           also its stick-figure strip and animation.gif, staticdyn.animation)
         dynamic/          that directory, when the pipeline solved it
-        tables/*.csv      muscle_table, contact_table, timing_table, difference_windows, events
+        tables/*.csv      muscle_table, contact_table, timing_table, difference_windows, events,
+                          contact_bw_<solution> (the resultants over time)
+        <name>/           a measured trial's solution directories (dynamic, static_ideal,
+                          static_flv: what ``staticdyn dynamic-inverse`` / ``static`` write)
 
 The directory is written into a staging sibling and renamed over ``out_dir`` only when complete,
 so a failure leaves ``out_dir`` as it was. What it renders: :class:`ComparisonInputs`
@@ -40,6 +43,7 @@ from staticdyn.compare.muscle_groups import (
 )
 from staticdyn.compare.page import embed_png
 from staticdyn.compare.text import cost_ratio, format_number, join, what_this_shows
+from staticdyn.compare.timeline import Timeline, timeline_of
 
 _MUSCLE_HEADERS = {
     "rms_over_f0_ideal": "RMS/F0 ideal", "rms_over_f0_flv": "RMS/F0 FLV",
@@ -72,9 +76,18 @@ _WINDOW_HEADERS = {"start_pct": "start (%)", "end_pct": "end (%)",
 # tables
 
 
+def _on(headers: dict[str, str], timeline: Timeline) -> dict[str, str]:
+    """``headers`` for the timeline's position columns: a trial's ``*_s`` in s for the cycle's
+    ``*_pct`` in %."""
+    if timeline.is_cycle:
+        return headers
+    return {(k[:-4] + "_s" if k.endswith("_pct") else k):
+            v.replace("(% cycle)", "(s)").replace("(%)", "(s)") for k, v in headers.items()}
+
+
 def _events_table(inputs: ComparisonInputs) -> pd.DataFrame:
     rows = dict(inputs.events)
-    return pd.DataFrame({"percent_gait_cycle": list(rows.values())},
+    return pd.DataFrame({timeline_of(inputs).position_column: list(rows.values())},
                         index=pd.Index(list(rows.keys()), name="event"))
 
 
@@ -155,6 +168,8 @@ ol.protocol{padding-left:1.4em}ol.protocol li{margin:.15em 0}
 
 
 def _protocol(inputs: ComparisonInputs) -> list[str]:
+    if inputs.protocol is not None:
+        return list(inputs.protocol)
     summary = inputs.summary
     dynamic = summary.get("dynamic", {})
     objective = dynamic.get("objective")
@@ -209,16 +224,27 @@ def _render_html(inputs: ComparisonInputs, pictures: list[tuple[str, Path, str]]
                                    ("muscle_groups", bool(inputs.muscle_groups)),
                                    ("against_subject01", inputs.measured is not None))
               if present]
+    names += [f"contact_bw_{label}" for label in inputs.contact_bw]
     links = ", ".join(f'<a href="tables/{n}.csv">{n}.csv</a>' for n in names)
+    links += "".join(f'; <a href="{html.escape(n)}/">{html.escape(n)}/</a>'
+                     for n in inputs.solution_directories)
     extra = _extra_sections(inputs)
+    timeline = timeline_of(inputs)
+    paper = ("Anderson &amp; Pandy (2001), <i>Static and dynamic optimization solutions for "
+             "gait are practically equivalent</i>, J. Biomech. 34:153–161")
+    if timeline.is_cycle:
+        sub = f"A replication of {paper}."
+    else:
+        trial = html.escape(str(inputs.summary.get("trial", "the trial")))
+        title = f"Static vs dynamic optimization of a measured trial — {inputs.model_name}"
+        sub = (f"The comparison of {paper}, on the measured motion <code>{trial}</code> "
+               f"({timeline.span}).")
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{html.escape(title)}</title><style>{_CSS}</style></head><body>
 <h1>{html.escape(title)}</h1>
-<p class="sub">A replication of Anderson &amp; Pandy (2001), <i>Static and dynamic optimization
-solutions for gait are practically equivalent</i>, J. Biomech. 34:153–161. Body weight
-{f(float(inputs.body_weight))} N.</p>
+<p class="sub">{sub} Body weight {f(float(inputs.body_weight))} N.</p>
 <h2>Protocol</h2>
 <ol class="protocol">{protocol}</ol>
 <h2>Solvers and timing</h2>
@@ -227,13 +253,14 @@ solutions for gait are practically equivalent</i>, J. Biomech. 34:153–161. Bod
 {extra}
 <h2>Comparison</h2>
 <h3>Joint contact forces</h3>
-{_html_table(_contact_display(inputs), _CONTACT_HEADERS, "joint")}
+{_html_table(_contact_display(inputs), _on(_CONTACT_HEADERS, timeline), "joint")}
 <h3>Where static and dynamic muscle forces differ most</h3>
-{_html_table(inputs.difference_windows, _WINDOW_HEADERS, "window")}
+{_html_table(inputs.difference_windows, _on(_WINDOW_HEADERS, timeline), "window")}
 <h3>Muscle forces (static vs dynamic, per muscle)</h3>
-{_html_table(inputs.muscle_table, _MUSCLE_HEADERS, "muscle")}
+{_html_table(inputs.muscle_table, _on(_MUSCLE_HEADERS, timeline), "muscle")}
 <h3>Gait events</h3>
-{_html_table(_events_table(inputs), {"percent_gait_cycle": "% gait cycle"}, "event")}
+{_html_table(_events_table(inputs), {"percent_gait_cycle": "% gait cycle",
+                                     "time_s": "time (s)"}, "event")}
 <h2>Figures</h2>
 {figure_html}
 <h2>What this shows</h2>
@@ -355,11 +382,14 @@ def _check(inputs: ComparisonInputs) -> None:
                 if k not in inputs.contact_bw]
     if missing:
         raise ValueError(f"ComparisonInputs lacks {', '.join(missing)}")
+    timeline = timeline_of(inputs)
     for name, table, columns in (
-            ("muscle_table", inputs.muscle_table, _MUSCLE_HEADERS),
+            ("muscle_table", inputs.muscle_table, _on(_MUSCLE_HEADERS, timeline)),
             ("contact_table", inputs.contact_table,
-             {k: v for k, v in _CONTACT_HEADERS.items() if k != "ap_2001_peak_bw"}),
-            ("difference_windows", inputs.difference_windows, _WINDOW_HEADERS)):
+             {k: v for k, v in _on(_CONTACT_HEADERS, timeline).items()
+              if k != "ap_2001_peak_bw"}),
+            ("difference_windows", inputs.difference_windows,
+             _on(_WINDOW_HEADERS, timeline))):
         absent = [c for c in columns if c not in table.columns]
         if absent:
             raise ValueError(f"{name} lacks columns {', '.join(absent)}")
@@ -393,8 +423,9 @@ def write_report(inputs: ComparisonInputs, out_dir: str | Path) -> Path:
 
     Writes ``tables/*.csv`` (full precision), ``summary.json``, ``figures/*.png``
     (joint_moments, muscle_forces[_N], contact_forces, differences; with the dynamic
-    solution's directory, its ``stick_figure.png`` and ``animation.gif``) and ``index.html``,
-    which embeds the figures and shows the tables with 3 significant digits.
+    solution's directory, its ``stick_figure.png`` and ``animation.gif``), the
+    ``solution_directories`` and ``index.html``, which embeds the figures and shows the tables
+    with 3 significant digits.
     """
     _check(inputs)
     out_dir = Path(out_dir)
@@ -419,26 +450,39 @@ def write_report(inputs: ComparisonInputs, out_dir: str | Path) -> Path:
             mapping_table(list(inputs.max_isometric_force)).to_csv(tables / "muscle_groups.csv")
         if inputs.measured is not None:
             inputs.measured.table.to_csv(tables / "against_subject01.csv")
+        for label, table in inputs.contact_bw.items():
+            table.rename_axis(table.index.name or "time").to_csv(
+                tables / f"contact_bw_{label}.csv")
         if inputs.dynamic_directory is not None:
             shutil.copytree(inputs.dynamic_directory, staging / "dynamic")
+        for name, directory in inputs.solution_directories.items():
+            shutil.copytree(directory, staging / name)
         atomic_write_json(staging / "summary.json", _jsonable(inputs.summary))
 
+        cycle = timeline_of(inputs).is_cycle
         pictures: list[tuple[str, Path, str]] = []
         if inputs.dynamic_directory is not None:
             pictures += _motion_pictures(staging / "dynamic", pictures_dir)
         path = figures.joint_moments_figure(inputs, pictures_dir / "joint_moments.png")
         pictures.append(("Joint moments (A&P Figs 3–4)", path,
                          "Muscle moments of the dynamic solution about the right hip, knee and "
-                         "ankle, N m per kg body mass; the input of both static problems."))
+                         "ankle, N m per kg body mass; the input of both static problems."
+                         if cycle else
+                         "Inverse-dynamics moments about the right hip, knee and ankle, N m per "
+                         "kg body mass: what the dynamic and both static solutions meet."))
         pictures += _muscle_figures(inputs, pictures_dir)
         path = figures.contact_forces_figure(inputs, pictures_dir / "contact_forces.png")
         pictures.append(("Joint contact forces (A&P Fig. 7)", path,
-                         "Resultant right hip, knee and ankle contact forces in body weights; "
-                         "dotted: A&P's peaks (3-D, 54-muscle model)."))
+                         ("Resultant right hip, knee and ankle contact forces in body weights; "
+                          if cycle else "Resultant hip, knee and ankle contact forces in body "
+                          "weights, right leg (top) and left leg (bottom); ")
+                         + "dotted: A&P's peaks (3-D, 54-muscle model)."))
         path = figures.differences_figure(inputs, pictures_dir / "differences.png")
         pictures.append(("Where the solutions differ", path,
                          "Mean over the right-leg muscles of |F_static − F_dynamic| / F0; "
-                         "shaded: the largest-difference windows; hatched: A&P's."))
+                         "shaded: the largest-difference windows; hatched: A&P's." if cycle
+                         else "Mean over all muscles of |F_static − F_dynamic| / F0; shaded: "
+                         "the largest-difference windows."))
         if inputs.measured is not None:
             from staticdyn.compare.measured_figures import (
                 ground_reactions_figure,

@@ -18,6 +18,7 @@ from staticdyn.compare.anderson_pandy_2001 import (
     PEAK_CONTACT_BW,
 )
 from staticdyn.compare.inputs import ComparisonInputs
+from staticdyn.compare.timeline import Timeline, timeline_of
 from staticdyn.gait.mirror import mirror_name
 
 SOLUTION_NAMES = {"dynamic": "dynamic", "ideal": "static, ideal", "flv": "static, FLV"}
@@ -74,6 +75,20 @@ def _succeeded(status: object) -> bool:
         or text in ("ok", "0", "true")
 
 
+def _near_events(timeline: Timeline, first: float, last: float) -> str:
+    """The gait event a stretch [first, last] s of a trial lies at: ``, around LTO (0.79 s)``
+    (an event inside it) or ``, 0.05 s after RHS (0.62 s)`` (the last one before it, within
+    0.3 s); empty when none is near."""
+    inside = [(label, t) for label, t in timeline.events if first <= t <= last]
+    if inside:
+        return ", around " + join([f"{label} ({t:.2f} s)" for label, t in inside])
+    before = [(label, t) for label, t in timeline.events if first - 0.3 <= t < first]
+    if not before:
+        return ""
+    label, t = before[-1]
+    return f", {first - t:.2f} s after {label} ({t:.2f} s)"
+
+
 def join(items: list[str]) -> str:
     if len(items) <= 1:
         return "".join(items)
@@ -84,9 +99,11 @@ def what_this_shows(inputs: ComparisonInputs) -> list[str]:
     """The "what this shows" section as paragraphs of plain text, generated from the numbers:
     cost, which static solution is closer to the dynamic one, FLV-vs-ideal against
     static-vs-dynamic differences, where in the cycle they differ (against A&P's 0–30 % and
-    55–62 %), contact peaks against A&P's 4.0 / 2.7 / 6.0 BW, and the lead's notes."""
+    55–62 %; on a measured trial: when, and next to which gait events), contact peaks against
+    A&P's 4.0 / 2.7 / 6.0 BW, and the lead's notes."""
     f = format_number
     paragraphs = []
+    timeline = timeline_of(inputs)
 
     # -- cost
     timing = inputs.timing_table
@@ -161,7 +178,14 @@ def what_this_shows(inputs: ComparisonInputs) -> list[str]:
     sentences = []
     windows = inputs.difference_windows.sort_values("mean_abs_difference_over_f0",
                                                     ascending=False)
-    if len(windows):
+    if len(windows) and not timeline.is_cycle:
+        described = [f"{timeline.between(row['start_s'], row['end_s'])} {label} (mean |ΔF| "
+                     f"{f(float(row['mean_abs_difference_over_f0']))} F0"
+                     f"{_near_events(timeline, row['start_s'], row['end_s'])})"
+                     for label, row in windows.iterrows()]
+        sentences.append("Static and dynamic forces differ most at " + "; and at ".join(described)
+                         + ".")
+    elif len(windows):
         described, matched = [], set()
         for label, row in windows.iterrows():
             span = (float(row["start_pct"]), float(row["end_pct"]))
@@ -181,8 +205,8 @@ def what_this_shows(inputs: ComparisonInputs) -> list[str]:
     curves = figures.difference_curves(inputs)
     sentences.append(
         f"Averaged over the muscles, the difference peaks at "
-        f"{_pct(curves['ideal'].idxmax())} % of the cycle for the ideal and "
-        f"{_pct(curves['flv'].idxmax())} % for the FLV solution "
+        f"{timeline.where(curves['ideal'].idxmax())} for the ideal and "
+        f"{timeline.where(curves['flv'].idxmax())} for the FLV solution "
         f"({f(float(curves['ideal'].max()))} and {f(float(curves['flv'].max()))} F0).")
     paragraphs.append(" ".join(sentences))
 
@@ -203,13 +227,17 @@ def what_this_shows(inputs: ComparisonInputs) -> list[str]:
         (joint, solution), delta = max(deltas.items(), key=lambda item: abs(item[1]))
         rms = contact.loc[joints, ["rms_ideal_bw", "rms_flv_bw"]].max(axis=1)
         worst_joint = str(rms.idxmax())
-        at = float(contact.loc[worst_joint, "largest_difference_pct"])
+        at = float(contact.loc[worst_joint, f"largest_difference_{timeline.suffix}"])
         sentences.append(
             f"The static peaks lie within {f(abs(delta))} BW of the dynamic ones (largest: "
             f"{SOLUTION_NAMES[solution]} at the {joint}, {'+' if delta >= 0 else '−'}"
-            f"{f(abs(delta))} BW); over the cycle the largest RMS difference is at the "
-            f"{worst_joint} ({f(float(rms.max()))} BW), peaking at {_pct(at)} % of the cycle "
-            "(A&P: knee 10–30 %, static ≈ 0.5 BW above dynamic; hip 55–62 %).")
+            f"{f(abs(delta))} BW); over the {'cycle' if timeline.is_cycle else 'trial'} the "
+            f"largest RMS difference is at the {worst_joint} ({f(float(rms.max()))} BW), "
+            f"peaking at {timeline.where(at)}"
+            + (" (A&P: knee 10–30 %, static ≈ 0.5 BW above dynamic; hip 55–62 %)."
+               if timeline.is_cycle else
+               f"{_near_events(timeline, at, at)} (A&P, over a gait cycle: knee 10–30 %, "
+               "static ≈ 0.5 BW above dynamic; hip 55–62 %)."))
     if inputs.notes:
         sentences.append("Model differences: " + " ".join(n.strip() for n in inputs.notes))
     if sentences:
