@@ -12,10 +12,11 @@ The public API, re-exported::
                             muscles="flv-compliant", activation="anderson_pandy")
 
 Public names never shadow a subpackage or module: ``staticdyn.compare`` is the comparison
-subpackage (its functions are ``compare_solutions`` and ``comparison_report``).
+subpackage (its functions are ``compare_solutions``, ``comparison_report`` and
+``trial_comparison_report``, the report on a measured trial).
 """
 
-from staticdyn.compare import compare_solutions, comparison_report
+from staticdyn.compare import compare_solutions, comparison_report, trial_comparison_report
 from staticdyn.errors import DataError, FileFormatError, StaticdynError, UnsupportedModelError
 from staticdyn.inverse.solve import DynamicInverseSolution, dynamic_inverse
 from staticdyn.inverse_dynamics import inverse_dynamics, process_kinematics
@@ -38,6 +39,7 @@ __all__ = [
     "compare_solutions", "comparison_report", "dynamic_inverse",
     "UnsupportedModelError", "inverse_dynamics", "joint_contact_forces", "list_models",
     "list_trials", "load_model", "load_trial", "muscle_analysis", "process_kinematics",
-    "read_external_loads", "read_osim", "read_storage", "static_optimization", "write_osim",
+    "read_external_loads", "read_osim", "read_storage", "static_optimization",
+    "trial_comparison_report", "write_osim",
     "write_storage",
 ]

@@ -232,28 +232,25 @@ def _note_deprecated_metabolics(kind: str | None) -> None:
 
 
 def command_report(args: argparse.Namespace) -> int:
+    """``staticdyn report``: the built-in predictive comparison, or with ``--coordinates`` the
+    report on a measured trial (:mod:`staticdyn.compare.command`)."""
     import os
 
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from staticdyn.compare.command import check_report_arguments, run_trial_report
+
+    if check_report_arguments(args):
+        return run_trial_report(args)
     from staticdyn.compare.pipeline import comparison_report
 
     _note_deprecated_metabolics(args.metabolics)
     started = time.perf_counter()
-    index = comparison_report(args.out, model_name=args.model, mesh=args.mesh,
-                              frames=args.frames, metabolics=args.metabolics,
+    index = comparison_report(args.out or Path("reports/default"), model_name=args.model,
+                              mesh=args.mesh, frames=172 if args.frames is None else args.frames,
+                              metabolics=args.metabolics,
                               dynamic_solution=args.dynamic_solution, progress=print)
     print(f"report written to {index} in {time.perf_counter() - started:.0f} s")
-    return 0
-
-
-def command_trial_report(args: argparse.Namespace) -> int:
-    from staticdyn.compare.trial_report import trial_report
-
-    started = time.perf_counter()
-    index = trial_report(args.out, model_name=args.model, trial_name=args.trial,
-                         progress=print)
-    print(f"report written to {index} in {time.perf_counter() - started:.1f} s")
     return 0
 
 
@@ -393,15 +390,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=command_animate)
 
     p = commands.add_parser(
-        "report", help="the Anderson & Pandy 2001 static-vs-dynamic comparison, as a report")
+        "report", help="the Anderson & Pandy 2001 static-vs-dynamic comparison, as a report: "
+                       "built-in predictive gait, or your measured trial (--coordinates)",
+        description="The static-vs-dynamic optimization comparison of Anderson & Pandy (2001) "
+                    "as a report (index.html, figures, tables, summary.json). Without "
+                    "--coordinates: the built-in predictive gait problem (3-D ap2001-3d, or "
+                    "--model moco_2d_gait the planar one). With --coordinates: static "
+                    "optimization (ideal, FLV) and dynamic optimization (dynamic-inverse) of "
+                    "the measured trial, e.g. staticdyn report --model subject01_gait2354 "
+                    "--coordinates ik.mot --loads grf.xml --reserves actuators.xml --lowpass 6 "
+                    "--out DIR.")
     p.add_argument("--model", default=None,
-                   choices=("subject01_gait2354_3d_gait", "moco_2d_gait"),
-                   help="subject01_gait2354_3d_gait (default: the 3-D, 54-muscle ap2001-3d "
-                        "problem) or moco_2d_gait (the planar ap2001-2d problem)")
+                   help="built-in comparison: subject01_gait2354_3d_gait (default: the 3-D, "
+                        "54-muscle ap2001-3d problem) or moco_2d_gait (the planar ap2001-2d "
+                        "problem); with --coordinates: the trial's model (built-in name or "
+                        ".osim path)")
     p.add_argument("--mesh", type=int, default=None,
                    help="mesh intervals of the dynamic solve (default: the problem's own, "
                         "25 in 3-D, 50 planar)")
-    p.add_argument("--frames", type=int, default=172, help="instants of the static solutions")
+    p.add_argument("--frames", type=int, default=None,
+                   help="instants of the static solutions (default 172)")
     p.add_argument("--metabolics", default=None,
                    choices=("umberger_anderson", "bhargava2004", "umberger2003",
                             "anderson1999"),
@@ -410,12 +418,17 @@ def build_parser() -> argparse.ArgumentParser:
                         "problem's is fixed")
     p.add_argument("--dynamic-solution", type=Path, default=None,
                    help="a directory written by `staticdyn dynamic` to use instead of solving")
-    p.add_argument("--out", type=Path, default=Path("reports/default"))
+    from staticdyn.compare.command import add_trial_arguments, command_trial_report
+
+    add_trial_arguments(p)
+    p.add_argument("--out", type=Path, default=None,
+                   help="output directory (default reports/default for the built-in "
+                        "comparison; required with --coordinates)")
     p.set_defaults(run=command_report)
 
     p = commands.add_parser("trial-report",
-                            help="inverse dynamics, muscle analysis, static optimization and "
-                                 "contact forces of a built-in trial")
+                            help="deprecated: `staticdyn report --coordinates` on a built-in "
+                                 "trial")
     p.add_argument("--model", default="subject01_gait2354")
     p.add_argument("--trial", default="subject01_walk1")
     p.add_argument("--out", type=Path, default=Path("reports/subject01_walk1"))

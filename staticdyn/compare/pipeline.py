@@ -213,8 +213,9 @@ def _problem_for(model_name: str) -> str:
     from staticdyn.errors import DataError
 
     if model_name not in COMPARISON_PROBLEMS:
-        raise DataError(f"no Anderson & Pandy comparison for model {model_name!r}; models: "
-                        f"{', '.join(COMPARISON_PROBLEMS)}")
+        raise DataError(f"no built-in Anderson & Pandy comparison for model {model_name!r}; "
+                        f"models: {', '.join(COMPARISON_PROBLEMS)} (a measured trial on any "
+                        "model: give its --coordinates, --loads)")
     return COMPARISON_PROBLEMS[model_name]
 
 

@@ -239,7 +239,8 @@ def what_this_shows(inputs: ComparisonInputs) -> list[str]:
                f"{_near_events(timeline, at, at)} (A&P, over a gait cycle: knee 10–30 %, "
                "static ≈ 0.5 BW above dynamic; hip 55–62 %)."))
     if inputs.notes:
-        sentences.append("Model differences: " + " ".join(n.strip() for n in inputs.notes))
+        sentences.append(("Model differences: " if timeline.is_cycle else "Notes: ")
+                         + " ".join(n.strip() for n in inputs.notes))
     if sentences:
         paragraphs.append(" ".join(sentences))
     return paragraphs
