@@ -431,6 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "trial")
     p.add_argument("--model", default="subject01_gait2354")
     p.add_argument("--trial", default="subject01_walk1")
+    p.add_argument("--start", type=float, default=0.5, help="start time, s (default 0.5)")
+    p.add_argument("--end", type=float, default=1.6, help="end time, s (default 1.6)")
     p.add_argument("--out", type=Path, default=Path("reports/subject01_walk1"))
     p.set_defaults(run=command_trial_report)
 

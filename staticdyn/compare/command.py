@@ -136,19 +136,21 @@ def run_trial_report(args: argparse.Namespace, command: str = "report") -> int:
 def command_trial_report(args: argparse.Namespace) -> int:
     """``staticdyn trial-report`` (deprecated): ``staticdyn report --coordinates`` on a
     built-in trial's files (its coordinates, ground reactions and CMC actuators), 6 Hz,
-    0.5–1.6 s as before."""
+    ``--start`` to ``--end`` (0.5–1.6 s by default, as before)."""
     from staticdyn.io.trials import load_trial
 
     trial = load_trial(args.trial)  # DataError naming the trials when unknown
     print(f"note: `staticdyn trial-report` is deprecated; it runs `staticdyn report --model "
           f"{args.model} --coordinates <{args.trial}>/coordinates.mot --loads grf.xml "
-          f"--reserves actuators.xml --lowpass 6 --start 0.5 --end 1.6 --out {args.out}`",
+          f"--reserves actuators.xml --lowpass 6 --start {args.start:g} --end {args.end:g} "
+          f"--out {args.out}`",
           file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="staticdyn-trial-files-") as directory:
         files = trial.write_opensim_files(directory)
         report = argparse.Namespace(
             model=args.model, coordinates=files["coordinates"], loads=files["external_loads"],
-            reserves=files["actuators"], lowpass=6.0, start=0.5, end=1.6, muscles=None,
+            reserves=files["actuators"], lowpass=6.0, start=args.start, end=args.end,
+            muscles=None,
             activation=None, mesh_interval=None, out=args.out, name=args.trial)
         return run_trial_report(report, command="trial-report")
 
