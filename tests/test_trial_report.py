@@ -103,6 +103,25 @@ def test_report_numbers_are_sane(report):
         pytest.approx(summary["cost_ratio"])
 
 
+def test_report_without_a_time_range_takes_the_whole_file(tmp_path):
+    """No --start/--end: the whole motion, although OpenSim's low-pass filter resamples it
+    and its first and last frames then lie ~1e-7 s outside the file's times (which
+    dynamic_inverse's grid once took, and refused as outside the data)."""
+    import dataclasses
+
+    trial = load_trial("subject01_walk1")
+    time = trial.coordinates["time"]
+    short = trial.coordinates[(time > 0.6 - 1e-9) & (time < 0.72)].reset_index(drop=True)
+    short.attrs.update(trial.coordinates.attrs)
+    files = dataclasses.replace(trial, coordinates=short).write_opensim_files(tmp_path / "in")
+    out = tmp_path / "whole"
+    assert main(["report", *trial_arguments(files), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["time_range_s"] == pytest.approx([short["time"].iloc[0],
+                                                    short["time"].iloc[-1]], abs=1e-6)
+    assert summary["dynamic"]["success"] is True
+
+
 def test_trial_report_is_a_deprecated_alias_of_the_report(tmp_path, capsys):
     """``staticdyn trial-report`` prints one deprecation line on stderr and runs the report on
     the built-in trial's files."""

@@ -32,7 +32,7 @@ from staticdyn.inverse.problem import (
 )
 from staticdyn.inverse_dynamics import Kinematics, generalized_forces, process_kinematics
 from staticdyn.model.model import Model
-from staticdyn.motion import generalized_force_names
+from staticdyn.motion import generalized_force_names, load_coordinates
 from staticdyn.ocp import DynamicSolution, Guess, solve
 from staticdyn.ocp.schemes import collocation_grid, normalized_mesh
 from staticdyn.static.compliant import iterate_compliant
@@ -239,7 +239,11 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                                     initial_activation_from_excitation=bool(
                                         initial_activation_from_excitation))
     probe = process_kinematics(model, coordinates, lowpass=lowpass, start=start, end=end)
-    first, last = float(probe.time[0]), float(probe.time[-1])
+    # OpenSim's low-pass filter resamples the motion, so its first and last frames may lie a
+    # hair (~1e-7 s) outside the file's times, where the grid may not go.
+    recorded = load_coordinates(coordinates)["time"].to_numpy(dtype=float)
+    first = max(float(probe.time[0]), float(recorded[0]))
+    last = min(float(probe.time[-1]), float(recorded[-1]))
     start = first if start is None else max(float(start), first)
     end = last if end is None else min(float(end), last)
     intervals, times = collocation_times(start, end, mesh_interval, method)
