@@ -311,7 +311,8 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
     gait = replace(gait, outputs=lambda solution, directory: write_ap_outputs(
         built, solution, directory))
     if spec.stage == "predictive" and spec.staged:
-        gait = staged_gait_problem(gait, spec)
+        gait = staged_gait_problem(gait, lambda: anderson_pandy_3d(
+            replace(spec, stage="feasibility")).gait)
     return replace(built, gait=gait, tracking=replace(tracking, gait=gait))
 
 

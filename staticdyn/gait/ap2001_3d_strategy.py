@@ -4,11 +4,9 @@ docs/ap2001_3d.md."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from staticdyn.gait.ap2001_3d import AndersonPandy3DSpec
+from typing import Any
 
 #: IPOPT settings of the predictive stage, started from the feasible stage-1 point: a small
 #: initial barrier keeps IPOPT from pushing the activations to the middle of their bounds, and
@@ -55,16 +53,16 @@ def _stage_record(solution) -> dict[str, Any]:
                if k.startswith("t_wall_")}}
 
 
-def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
+def staged_gait_problem(gait, feasibility_problem: Callable[[], Any]):
     """``gait`` whose :meth:`solve` runs two stages (the departure stated in the module doc):
 
-    1. **feasibility**: the same constraints (A&P dynamics, compliant tendons, symmetry, fixed
-       initial joint states) with the tracking problem's IK-tracking + effort objective, from
-       the given guess (the tracking solution): the tracking solution violates the fixed initial
-       joint states (residual 498 N at t0 through the contact spheres), and from so
-       infeasible a start IPOPT's barrier pushes every activation to about 0.5 while it
-       restores feasibility (measured: 13 → 35 J/(kg m), then stalls); it ends at its first
-       nearly feasible iterate (:data:`FEASIBILITY_IPOPT`);
+    1. **feasibility** (``feasibility_problem()`` builds it): the same constraints (A&P
+       dynamics, compliant tendons, symmetry, fixed initial joint states) with the tracking
+       problem's IK-tracking + effort objective, from the given guess (the tracking solution):
+       the tracking solution violates the fixed initial joint states (residual 498 N at t0
+       through the contact spheres), and from so infeasible a start IPOPT's barrier pushes every
+       activation to about 0.5 while it restores feasibility (measured: 13 → 35 J/(kg m), then
+       stalls); it ends at its first nearly feasible iterate (:data:`FEASIBILITY_IPOPT`);
     2. **predictive**: Eq. 9 from the stage-1 solution, :data:`PREDICTIVE_IPOPT`.
 
     ``ipopt_options`` given to :meth:`solve` apply to both stages (over each stage's own: a
@@ -80,8 +78,6 @@ def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
         def solve(self, mesh_intervals=None, **options: Any):
             from pathlib import Path
 
-            from staticdyn.gait.ap2001_3d import anderson_pandy_3d
-
             guess = options.pop("guess", None) or self.problem.guess
             given = dict(options.get("ipopt_options") or {})
             first_options = {k: v for k, v in options.items()
@@ -90,7 +86,7 @@ def staged_gait_problem(gait, spec: AndersonPandy3DSpec, guess_solution=None):
             if options.get("log_file") is not None:
                 log = Path(options["log_file"])
                 first_options["log_file"] = log.with_name(f"{log.stem}_stage1{log.suffix}")
-            feasibility = anderson_pandy_3d(replace(spec, stage="feasibility")).gait
+            feasibility = feasibility_problem()
             first = GaitProblem.solve(feasibility, mesh_intervals, guess=guess,
                                       max_iterations=FEASIBILITY_MAX_ITERATIONS,
                                       tolerance=FEASIBILITY_TOLERANCE,
