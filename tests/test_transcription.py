@@ -374,9 +374,15 @@ def test_declaration_errors_are_loud():
 
 def test_expanded_and_threaded_nlps_give_the_same_solution():
     reference = solve(double_integrator(), 10, "hermite-simpson", **TIGHT)
-    for options in ({"expand": True}, {"parallelization": "thread"}):
-        solution = solve(double_integrator(), 10, "hermite-simpson", **TIGHT, **options)
-        np.testing.assert_allclose(solution.controls, reference.controls, atol=1e-7)
+    expanded = solve(double_integrator(), 10, "hermite-simpson", **TIGHT, expand=True)
+    np.testing.assert_allclose(expanded.controls, reference.controls, atol=1e-7)
+    # the threaded node maps (one thread per CPU) compute every node as the serial map does:
+    # the same iterates to the last bit, whatever the number of CPUs
+    threaded = solve(double_integrator(), 10, "hermite-simpson", **TIGHT,
+                     parallelization="thread")
+    assert threaded.iterations == reference.iterations
+    np.testing.assert_array_equal(threaded.controls, reference.controls)
+    np.testing.assert_array_equal(threaded.states, reference.states)
 
 
 def test_fifty_interval_solve_is_fast_and_reports_its_timing():

@@ -304,7 +304,7 @@ def anderson_pandy_3d(spec: AndersonPandy3DSpec | None = None, *, guess_solution
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
                        guess_completion=lambda given: complete_ap_guess(layout, given),
                        expected_iterations=EXPECTED_ITERATIONS[spec.stage],
-                       passive_torques=passive)
+                       passive_torques=passive, parallelization="thread")
     tracking = Tracking3D(gait, base, reference, mirror, 0.0)
     seconds = None if guess_solution is None else float(guess_solution.solve_seconds)
     built = AndersonPandy3D(gait, spec, tracking, seconds)

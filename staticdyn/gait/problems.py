@@ -236,6 +236,9 @@ class GaitProblem:
     #: a casadi.Function (q, q̇) → (torques (n_coordinates,) N m, ...); None: none. The
     #: comparison's joint reactions apply them as the problem did.
     passive_torques: Any = field(default=None, repr=False)
+    #: ``Function.map`` parallelization of the node functions (:func:`staticdyn.ocp.solve`):
+    #: ``"thread"`` evaluates the nodes on every CPU with the same iterates as ``"serial"``.
+    parallelization: str = "serial"
 
     def solve(self, mesh_intervals: int | Sequence[float] | None = None, **options: Any):
         """:func:`staticdyn.ocp.solve` of the problem with its IPOPT settings
@@ -252,6 +255,7 @@ class GaitProblem:
         ipopt = {**self.ipopt_options, **(options.pop("ipopt_options", None) or {})}
         options.setdefault("method", self.method)
         options.setdefault("expected_iterations", self.expected_iterations)
+        options.setdefault("parallelization", self.parallelization)
         return solve(self.problem, mesh_intervals or self.mesh_intervals, ipopt_options=ipopt,
                      **options)
 

@@ -386,7 +386,7 @@ def tracking_problem(spec: Tracking3DSpec | None = None, *, guess: bool | Guess 
                        mesh_intervals=spec.mesh_intervals, method=spec.method,
                        expected_iterations=spec.expected_iterations or (
                            55 if spec.initial_joint_states == "free" else 76),
-                       passive_torques=passive)
+                       passive_torques=passive, parallelization="thread")
     tracking = Tracking3D(gait, spec, reference, mirror, speed)
     return tracking.with_outputs()
 

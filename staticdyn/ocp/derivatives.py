@@ -21,6 +21,7 @@ tendons, every scheme); any change here must keep them passing.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
@@ -297,7 +298,10 @@ class NodeDerivatives:
     # -- the MX functions for nlpsol --------------------------------------------------------
 
     def _map(self, function: casadi.Function, count: int) -> casadi.Function:
-        return function.map(count, self.transcription.parallelization)
+        parallelization = self.transcription.parallelization
+        if parallelization == "thread":  # one thread per CPU, not one per node
+            return function.map(count, parallelization, min(count, os.cpu_count() or 1))
+        return function.map(count, parallelization)
 
     def functions(self, hessian: bool = True) -> dict[str, casadi.Function]:
         transcription = self.transcription
