@@ -41,6 +41,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ("moco-2d-tracking", "moco-2d-metabolics", "moco-2d-predictive", "ap2001-2d")
+#: Also accepted by ``--problems`` (not run by default: ~10 minutes a run; use ``--mesh 25``).
+OPTIONAL_PROBLEMS = ("ap2001-3d",)
 PERTURBATIONS = {
     "baseline": {},
     "guess-1": {"guess_noise": 1e-9, "seed": 1},
@@ -51,7 +53,7 @@ PERTURBATIONS = {
 }
 MOCO_METABOLICS = 1.39272  # Moco 4.6's objective on example2DWalkingMetabolics (50 intervals)
 BOUNDS = {"moco-2d-tracking": ("spread", 0.001), "moco-2d-predictive": ("spread", 0.001),
-          "ap2001-2d": ("spread", 0.005),
+          "ap2001-2d": ("spread", 0.005), "ap2001-3d": ("spread", 0.005),
           "moco-2d-metabolics": ("max", MOCO_METABOLICS * 1.001)}
 
 
@@ -101,7 +103,9 @@ def worker(problem: str, mesh: int, perturbation: dict, ipopt: dict | None = Non
             "guess_objective": None if named.guess_solution is None
             else named.guess_solution.objective,
             "guess_solve_seconds": named.strategy.get("guess_solve_seconds"),
-            "wall_seconds": time.perf_counter() - started, "strategy": named.strategy}
+            "wall_seconds": time.perf_counter() - started, "strategy": named.strategy,
+            # a problem's own first stage (ap2001-3d's feasibility stage)
+            "stage1": (solution.solver_statistics or {}).get("stage1")}
 
 
 def run_one(problem: str, mesh: int, key: str, ipopt: dict | None = None) -> dict:
@@ -134,7 +138,8 @@ def check(problem: str, runs: dict[str, dict]) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=PROBLEMS)
+    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS),
+                        choices=PROBLEMS + OPTIONAL_PROBLEMS)
     parser.add_argument("--perturbations", nargs="+", default=list(PERTURBATIONS),
                         choices=list(PERTURBATIONS))
     parser.add_argument("--mesh", type=int, default=50)
