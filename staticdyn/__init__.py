@@ -16,6 +16,7 @@ subpackage (its functions are ``compare_solutions``, ``comparison_report`` and
 ``trial_comparison_report``, the report on a measured trial).
 """
 
+from staticdyn.batches.run import BatchResult, batch
 from staticdyn.compare import compare_solutions, comparison_report, trial_comparison_report
 from staticdyn.errors import DataError, FileFormatError, StaticdynError, UnsupportedModelError
 from staticdyn.inverse.solve import DynamicInverseSolution, dynamic_inverse
@@ -34,9 +35,9 @@ from staticdyn.static.solve import StaticSolution, static_optimization
 __version__ = "0.1.0"
 
 __all__ = [
-    "DataError", "DynamicInverseSolution", "FileFormatError", "Model", "StaticProblem",
-    "StaticSolution", "StaticdynError",
-    "compare_solutions", "comparison_report", "dynamic_inverse",
+    "BatchResult", "DataError", "DynamicInverseSolution", "FileFormatError", "Model",
+    "StaticProblem", "StaticSolution", "StaticdynError",
+    "batch", "compare_solutions", "comparison_report", "dynamic_inverse",
     "UnsupportedModelError", "inverse_dynamics", "joint_contact_forces", "list_models",
     "list_trials", "load_model", "load_trial", "muscle_analysis", "process_kinematics",
     "read_external_loads", "read_osim", "read_storage", "static_optimization",

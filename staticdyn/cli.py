@@ -436,6 +436,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("reports/subject01_walk1"))
     p.set_defaults(run=command_trial_report)
 
+    from staticdyn.batches.command import add_batch_parser
+
+    add_batch_parser(commands)
+
     p = commands.add_parser("scenario", help="a study of a seed paper (docs/scenarios/)")
     from staticdyn.scenarios.jump.command import add_jump_parser
 
@@ -445,8 +449,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``staticdyn`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    return run_command(build_parser().parse_args(argv))
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run a parsed command (of :func:`build_parser`) as ``staticdyn`` does: its exit code, and
+    bad input (a :class:`~staticdyn.errors.StaticdynError`, a missing file) printed as one
+    ``staticdyn COMMAND: error: ...`` line on stderr, exit 2."""
     try:
         return int(args.run(args) or 0)
     except StaticdynError as error:
