@@ -97,7 +97,7 @@ class Progress:
         left = self.time_left()
         if left is not None:
             text += f", about {_duration(left)} left"
-        elif self.total is not None and self.count >= self.total:
+        elif self.total is not None and self.count > self.total:
             text += f", past the {self.total} expected"
         return text
 

@@ -200,7 +200,7 @@ class _Rows:
         if problem:
             option = re.match(r"argument (--[\w-]+)", problem)
             column = next((c for c, o in OPTIONS.items() if option and o == option[1]), None)
-            self.fail(line, column, problem, trial)
+            self.fail(line, column, problem[option.end() + 2:] if column else problem, trial)
         from staticdyn.cli import version
 
         digest = hashlib.sha256(json.dumps({"argv": identity, "staticdyn": version()})

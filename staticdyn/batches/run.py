@@ -120,6 +120,8 @@ def _write_tables(out: Path, specs: list[TrialSpec], records: dict[str, dict],
     rows = [{"trial": s.trial, "analysis": s.analysis, **row}
             for s in done for row in records[s.trial].get("results", [])]
     results = pd.DataFrame(rows, columns=None if rows else ["trial", "analysis", "solution"])
+    if "infeasible_frames" in results:  # a count, empty for a dynamic solution
+        results["infeasible_frames"] = results["infeasible_frames"].astype("Int64")
     if final:
         with atomic_path(out / RESULTS_FILE) as temporary:
             results.to_csv(temporary, index=False)
