@@ -31,6 +31,7 @@ ROWS = [
     f"walk_d,model.osim,{FILES},0.6,0.9,,static,flv",
     f"walk_di,subject01_gait2354,{FILES},0.6,0.7,6,dynamic-inverse,",
     f"walk_e,subject01_gait2354,{FILES},1.2,1.5,6,static,",
+    f"walk_report,subject01_gait2354,{FILES},0.6,0.8,6,report,flv",
     "broken,subject01_gait2354,trial/broken.mot,trial/grf.xml,trial/actuators.xml,,,6,static,",
 ]
 #: Keys of summary.json that are wall times (differ between any two runs).
@@ -102,7 +103,9 @@ def test_batch_summary_reports_the_broken_trial_and_exits_1(first_run):
 def test_batch_results_hold_each_trials_key_numbers(first_run):
     _, _, out = first_run
     results = pd.read_csv(out / "batch_results.csv")
-    assert sorted(results["trial"]) == sorted(r.split(",")[0] for r in ROWS[:-1])
+    trials = [r.split(",")[0] for r in ROWS[:-2]]
+    assert results["trial"].tolist() == [*trials, *["walk_report"] * 3]  # manifest order
+    assert results["solution"].tolist()[-3:] == ["dynamic", "static_ideal", "static_flv"]
     for joint in ("hip_r", "knee_r", "ankle_l"):
         assert results[f"{joint}_contact_peak_bw"].between(0.1, 10).all(), joint
     assert (results["max_moment_residual"] < 1e-6).all()
@@ -111,6 +114,10 @@ def test_batch_results_hold_each_trials_key_numbers(first_run):
     assert row["knee_r_contact_peak_bw"] == pytest.approx(summary["contact_peak_bw"]["knee_r"])
     assert row["infeasible_frames"] == 0 and row["solve_seconds"] > 0
     assert results.set_index("trial").loc["walk_di", "solution"] == "dynamic-inverse"
+    report = json.loads((out / "walk_report" / "summary.json").read_text())
+    flv = results[results["solution"] == "static_flv"].iloc[0]
+    both = max(flv["hip_r_contact_peak_bw"], flv["hip_l_contact_peak_bw"])
+    assert both == pytest.approx(report["contact_peak_bw"]["hip"]["flv"])  # the report's: max
 
 
 @pytest.mark.parametrize("trial", ["walk_a", "walk_b", "walk_d", "walk_di"])
@@ -176,7 +183,7 @@ def test_rerun_resumes_an_interrupted_batch(project, first_run, client):
     manifest.write_text("\n".join([HEADER, *rows]) + "\n")
     result = staticdyn.batch(manifest, out, scheduler=client, progress=False)
     assert sorted(result.ran) == ["broken", "walk_b", "walk_e"]
-    assert sorted(result.skipped) == ["walk_a", "walk_c", "walk_d", "walk_di"]
+    assert sorted(result.skipped) == ["walk_a", "walk_c", "walk_d", "walk_di", "walk_report"]
     assert result.failed == ["broken"] and not result.success
     assert not stale.exists() and (out / "walk_b" / "forces.sto").is_file()
     for trial, before in records.items():
@@ -184,7 +191,7 @@ def test_rerun_resumes_an_interrupted_batch(project, first_run, client):
     assert json.loads((out / "walk_e" / "summary.json").read_text())["frames"] == 13
     summary = pd.read_csv(out / "batch_summary.csv")
     assert summary["trial"].tolist() == [row.split(",")[0] for row in ROWS]
-    assert len(pd.read_csv(out / "batch_results.csv")) == len(ROWS) - 1
+    assert len(pd.read_csv(out / "batch_results.csv")) == len(ROWS) - 2 + 3
 
 
 def test_batch_of_successful_trials_exits_0(project, client):
@@ -194,6 +201,16 @@ def test_batch_of_successful_trials_exits_0(project, client):
         code = cli.main(["batch", "--manifest", str(manifest), "--out", str(project / "ok"),
                          "--scheduler", client.scheduler.address, "--quiet"])
     assert code == 0
+
+
+def test_workers_with_a_scheduler_address_is_refused_before_anything_is_written(project):
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr):
+        code = cli.main(["batch", "--manifest", str(project / "trials.csv"), "--out",
+                         str(project / "refused"), "--scheduler", "tcp://127.0.0.1:9",
+                         "--workers", "2"])
+    assert code == 2 and "--workers is for the local cluster" in stderr.getvalue()
+    assert not (project / "refused").exists()
 
 
 BAD_MANIFESTS = {

@@ -176,18 +176,21 @@ def batch(manifest: str | Path, out: str | Path, *, scheduler: Any = "local",
             records[spec.trial] = record
     skipped = [spec.trial for spec in specs if spec.trial in records]
     pending = [spec for spec in specs if spec.trial not in records]
-    out.mkdir(parents=True, exist_ok=True)
-    _remove_stale_staging(out, pending)
-    display = Progress("batch", total=len(pending), unit="trial",
-                       stream=None if progress else io.StringIO())
-    try:
+    with contextlib.ExitStack() as stack:  # the cluster closes after the tables are written
+        # the scheduler reached (or the cluster started) before anything is written
+        client = stack.enter_context(dask_client(scheduler, workers, len(pending))) \
+            if pending else None
+        out.mkdir(parents=True, exist_ok=True)
+        _remove_stale_staging(out, pending)
+        display = Progress("batch", total=len(pending), unit="trial",
+                           stream=None if progress else io.StringIO())
         if skipped:
             print(f"[batch] {len(skipped)} of {len(specs)} trials already done with the same "
                   f"inputs, skipped", file=display.stream, flush=True)
-        if pending:
-            from distributed import as_completed
+        try:
+            if client is not None:
+                from distributed import as_completed
 
-            with dask_client(scheduler, workers, len(pending)) as client:
                 futures = {client.submit(run_trial, spec, str(out), pure=False): spec
                            for spec in pending}
                 failed = 0
@@ -202,9 +205,9 @@ def batch(manifest: str | Path, out: str | Path, *, scheduler: Any = "local",
                     done = display.count + 1
                     display.update(ok=done - failed, failed=failed, left=len(pending) - done)
                     _write_tables(out, specs, records, final=False)
-    finally:
-        summary, results = _write_tables(out, specs, records, final=True)
-        display.close()
+        finally:
+            summary, results = _write_tables(out, specs, records, final=True)
+            display.close()
     return BatchResult(out=out, summary=summary, results=results,
                        ran=[spec.trial for spec in pending], skipped=skipped)
 
