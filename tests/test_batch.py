@@ -9,8 +9,12 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
+import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +75,13 @@ def first_run(project, client) -> tuple[int, str, Path]:
         code = cli.main(["batch", "--manifest", str(project / "trials.csv"), "--out", str(out),
                          "--scheduler", client.scheduler.address])
     return code, stderr.getvalue(), out
+
+
+def staticdyn_batch(manifest: Path, out: Path, client):
+    """:func:`staticdyn.batch` on the module's cluster, quietly."""
+    import staticdyn
+
+    return staticdyn.batch(manifest, out, scheduler=client, progress=False)
 
 
 def _single_run(project: Path, trial: str) -> Path:
@@ -168,12 +179,8 @@ def test_rerun_resumes_an_interrupted_batch(project, first_run, client):
     """Run again after an interruption (a trial's folder gone, its staging folder left
     half-written) and a changed row: only that trial, the changed one and the failed one run;
     the others are skipped, their folders untouched."""
-    import staticdyn
-
     _, _, out = first_run
     records = {t: (out / t / RECORD).read_bytes() for t in ("walk_a", "walk_c", "walk_di")}
-    import shutil
-
     shutil.rmtree(out / "walk_b")
     stale = out / ".walk_b.interrupted"
     stale.mkdir()
@@ -181,7 +188,7 @@ def test_rerun_resumes_an_interrupted_batch(project, first_run, client):
     manifest = project / "trials_changed.csv"
     rows = [row.replace("1.2,1.5,6", "1.2,1.4,6") for row in ROWS]  # walk_e: another window
     manifest.write_text("\n".join([HEADER, *rows]) + "\n")
-    result = staticdyn.batch(manifest, out, scheduler=client, progress=False)
+    result = staticdyn_batch(manifest, out, client)
     assert sorted(result.ran) == ["broken", "walk_b", "walk_e"]
     assert sorted(result.skipped) == ["walk_a", "walk_c", "walk_d", "walk_di", "walk_report"]
     assert result.failed == ["broken"] and not result.success
@@ -259,10 +266,6 @@ def test_batch_interrupted_by_ctrl_c_resumes_where_it_stopped(project, client):
     """``staticdyn batch`` (its own local cluster, one worker) stopped by SIGINT once a trial
     is done: the summary holds the finished trials, no half-written trial folder is left; run
     again, the batch runs only the others."""
-    import os
-    import signal
-    import time
-
     manifest = project / "long.csv"
     rows = [f"whole_{k},subject01_gait2354,{FILES},,,6,static," for k in range(8)]
     manifest.write_text("\n".join([HEADER, *rows]) + "\n")
@@ -291,9 +294,3 @@ def test_batch_interrupted_by_ctrl_c_resumes_where_it_stopped(project, client):
     assert sorted(result.skipped + result.ran) == sorted(r.split(",")[0] for r in rows)
     assert result.success and len(result.summary) == len(rows)
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
-
-
-def staticdyn_batch(manifest: Path, out: Path, client):
-    import staticdyn
-
-    return staticdyn.batch(manifest, out, scheduler=client, progress=False)

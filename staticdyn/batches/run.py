@@ -181,7 +181,7 @@ def batch(manifest: str | Path, out: str | Path, *, scheduler: Any = "local",
         client = stack.enter_context(dask_client(scheduler, workers, len(pending))) \
             if pending else None
         out.mkdir(parents=True, exist_ok=True)
-        _remove_stale_staging(out, pending)
+        _remove_stale_staging(out, specs)
         display = Progress("batch", total=len(pending), unit="trial",
                            stream=None if progress else io.StringIO())
         if skipped:
