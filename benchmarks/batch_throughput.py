@@ -24,7 +24,9 @@ files, written by ``Trial.write_opensim_files``). Timed, each as whole processes
    the whole process (Python, ``import opensim``, loading the model, the tool's run) and its
    ``tool.run()`` alone (the worker's ``wall_time_s``).
 
-Trials per minute = trials / wall time × 60. The load average (1 min) is recorded before and
+Trials per minute = trials / wall time × 60. Per trial, the wall and CPU seconds (the batch's
+from each trial's ``batch_trial.json``, the serial loop's from ``time.process_time``) show how
+much CPU each worker got on a shared machine. The load average (1 min) is recorded before and
 after each part; results in ``benchmarks/results/batch_throughput.json``.
 """
 
@@ -51,6 +53,7 @@ TRIAL = "subject01_walk1"
 START, END, LOWPASS = 0.5, 1.6, 6.0
 OPENSIM_SETTINGS = {"convergence": 1e-4, "max_iterations": 100, "activation_exponent": 2}
 DEFAULT_OUT = ROOT / "benchmarks" / "results" / "batch_throughput.json"
+RECORD = "batch_trial.json"  # staticdyn.batches.trial.RECORD
 HEADER = "trial,model,coordinates,loads,reserves,start,end,lowpass,analysis,muscles"
 
 
@@ -89,8 +92,13 @@ def part(label: str, trials: int, measure) -> dict[str, Any]:
     load_after = os.getloadavg()[0]
     result = {"trials": trials, "wall_s": seconds, "trials_per_minute": trials / seconds * 60,
               "load_average_1min": [load_before, load_after], **extra}
+    cpu = extra.get("trial_cpu_seconds")
+    if cpu:
+        result["trial_cpu_seconds_median"] = sorted(cpu)[len(cpu) // 2]
     print(f"    {seconds:.1f} s, {result['trials_per_minute']:.1f} trials/min (load "
-          f"{load_before:.1f} → {load_after:.1f})", flush=True)
+          f"{load_before:.1f} → {load_after:.1f})"
+          + (f"; CPU per trial, median {result['trial_cpu_seconds_median']:.2f} s, first "
+             f"{cpu[0]:.2f} s" if cpu else ""), flush=True)
     return result
 
 
@@ -125,12 +133,13 @@ SERIAL_LOOP = """
 import json, sys, time
 from staticdyn import cli
 runs = json.loads(sys.argv[1])
-seconds = []
+seconds, cpu = [], []
 for arguments in runs:
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     assert cli.main(arguments) == 0
     seconds.append(time.perf_counter() - started)
-print(json.dumps(seconds))
+    cpu.append(time.process_time() - cpu_started)
+print(json.dumps([seconds, cpu]))
 """
 
 
@@ -138,10 +147,10 @@ def measure_batch(manifest: Path, out: Path):
     def measure():
         seconds, _ = timed([sys.executable, "-m", "staticdyn.cli", "batch", "--manifest",
                             str(manifest), "--out", str(out), "--workers", "2", "--quiet"])
-        summary = (out / "batch_summary.csv").read_text().splitlines()[1:]
-        trial_seconds = [float(line.rsplit(",", 1)[1]) for line in summary]
-        return seconds, {"trial_seconds": trial_seconds,
-                         "failed": sum(",failed," in line for line in summary)}
+        records = [json.loads(path.read_text()) for path in sorted(out.glob("*/" + RECORD))]
+        return seconds, {"trial_seconds": [r["seconds"] for r in records],
+                         "trial_cpu_seconds": [r["cpu_seconds"] for r in records],
+                         "failed": sum(r["status"] != "ok" for r in records)}
     return measure
 
 
@@ -149,7 +158,8 @@ def measure_serial_loop(copies: list[dict[str, Path]], out: Path):
     def measure():
         runs = [static_arguments(files, out / f"walk_{k:02d}") for k, files in enumerate(copies)]
         seconds, done = timed([sys.executable, "-c", SERIAL_LOOP, json.dumps(runs)])
-        return seconds, {"trial_seconds": json.loads(done.stdout.strip().splitlines()[-1])}
+        each, cpu = json.loads(done.stdout.strip().splitlines()[-1])
+        return seconds, {"trial_seconds": each, "trial_cpu_seconds": cpu}
     return measure
 
 

@@ -121,7 +121,8 @@ def run_trial(spec: TrialSpec, out: str | Path) -> dict[str, Any]:
     -------
     dict
         ``trial``, ``digest``, ``status`` (``ok`` or ``failed``), ``error`` (one line or None),
-        ``exit_code``, ``seconds``, ``command`` (the equivalent single-trial command line),
+        ``exit_code``, ``seconds`` (wall), ``cpu_seconds`` (of the worker process),
+        ``command`` (the equivalent single-trial command line),
         ``files`` (written, relative), ``results`` (:func:`key_numbers`), ``log`` (the
         command's lines), ``worker``, ``finished`` (Unix time); also written as :data:`RECORD`
         in the trial folder.
@@ -130,7 +131,7 @@ def run_trial(spec: TrialSpec, out: str | Path) -> dict[str, Any]:
 
     final = Path(out) / spec.trial
     with _ONE_AT_A_TIME:
-        started = wallclock.perf_counter()
+        started, cpu_started = wallclock.perf_counter(), wallclock.process_time()
         with staged_directory(final) as staging:
             log = io.StringIO()
             try:
@@ -139,13 +140,14 @@ def run_trial(spec: TrialSpec, out: str | Path) -> dict[str, Any]:
                 code, error = None, _one_line(f"{type(failure).__name__}: {failure}")
                 log.write(traceback.format_exc())
             seconds = wallclock.perf_counter() - started
+            cpu_seconds = wallclock.process_time() - cpu_started
             files = sorted(p.relative_to(staging).as_posix() for p in staging.rglob("*")
                            if p.is_file())
             record = {
                 "trial": spec.trial, "analysis": spec.analysis, "manifest_line": spec.line,
                 "digest": spec.digest, "status": "ok" if code == 0 else "failed",
                 "error": error and error.replace(str(staging), str(final)),
-                "exit_code": code, "seconds": seconds,
+                "exit_code": code, "seconds": seconds, "cpu_seconds": cpu_seconds,
                 "command": spec.command_line(final), "files": files,
                 "results": key_numbers(staging, spec.analysis),
                 "log": log.getvalue().replace(str(staging), str(final)).splitlines(),
