@@ -102,7 +102,11 @@ def _run_command(argv: list[str], log: io.StringIO) -> tuple[int | None, str | N
     from staticdyn.cli import build_parser, run_command
 
     with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
-        args = build_parser().parse_args(argv)
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as refused:  # checked with the manifest; a worker of another version
+            code = refused.code if isinstance(refused.code, int) else 2
+            return code, _error_line(log.getvalue(), code)
         with contextlib.suppress(Exception):  # else the command loads it and says what is wrong
             args.model = worker_model(args.model)
         code = run_command(args)
