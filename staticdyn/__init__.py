@@ -12,7 +12,8 @@ The public API, re-exported::
                             muscles="flv-compliant", activation="anderson_pandy")
 
 Public names never shadow a subpackage or module: ``staticdyn.compare`` is the comparison
-subpackage (its functions are ``compare_solutions`` and ``comparison_report``).
+subpackage (its functions are ``compare_solutions``, ``comparison_report`` and
+``trial_comparison_report``, the report on a measured trial).
 """
 
 import importlib
@@ -23,8 +24,11 @@ import types
 #: ``import staticdyn`` and a command costs only what it uses (the comparison report's
 #: matplotlib, CVXPY, the dynamic optimization are not imported by ``staticdyn static``).
 _EXPORTS = {
+    "BatchResult": "staticdyn.batches.run",
+    "batch": "staticdyn.batches.run",
     "compare_solutions": "staticdyn.compare",
     "comparison_report": "staticdyn.compare",
+    "trial_comparison_report": "staticdyn.compare",
     "DataError": "staticdyn.errors",
     "FileFormatError": "staticdyn.errors",
     "StaticdynError": "staticdyn.errors",
@@ -83,11 +87,12 @@ sys.modules[__name__].__class__ = _Package
 __version__ = "0.1.0"
 
 __all__ = [
-    "DataError", "DynamicInverseSolution", "FileFormatError", "Model", "StaticProblem",
-    "StaticSolution", "StaticdynError",
-    "compare_solutions", "comparison_report", "dynamic_inverse",
+    "BatchResult", "DataError", "DynamicInverseSolution", "FileFormatError", "Model",
+    "StaticProblem", "StaticSolution", "StaticdynError",
+    "batch", "compare_solutions", "comparison_report", "dynamic_inverse",
     "UnsupportedModelError", "inverse_dynamics", "joint_contact_forces", "list_models",
     "list_trials", "load_model", "load_trial", "muscle_analysis", "process_kinematics",
-    "read_external_loads", "read_osim", "read_storage", "static_optimization", "write_osim",
+    "read_external_loads", "read_osim", "read_storage", "static_optimization",
+    "trial_comparison_report", "write_osim",
     "write_storage",
 ]
