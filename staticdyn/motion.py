@@ -48,11 +48,13 @@ def file_values(model: Model, table: pd.DataFrame) -> np.ndarray:
     units (degrees stay degrees); a coordinate the table lacks takes its default value (in
     degrees when the table is), read in one table lookup."""
     in_degrees = bool(table.attrs.get("in_degrees"))
-    columns = set(table.columns)
-    present = [c.name for c in model.coordinates if c.name in columns]
+    position = {name: i for i, name in enumerate(table.columns)}
+    present = [position[c.name] for c in model.coordinates if c.name in position]
     values = np.empty((len(table), model.n_coordinates))
-    index = [i for i, c in enumerate(model.coordinates) if c.name in columns]
-    values[:, index] = table[present].to_numpy(dtype=float)
+    index = [i for i, c in enumerate(model.coordinates) if c.name in position]
+    # the whole table at once (no sub-table, whose construction costs more than the copy)
+    values[:, index] = table.to_numpy(dtype=float)[:, present]
+    columns = position
     for i, c in enumerate(model.coordinates):
         if c.name not in columns:
             values[:, i] = (np.rad2deg(c.default_value) if in_degrees and c.is_rotational

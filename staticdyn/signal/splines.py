@@ -61,9 +61,17 @@ class CoordinateSpline:
         natural = [(order, np.zeros(y.shape[1])) for order in range(h, 2 * h - 1)]
         self._bspline: BSpline = make_interp_spline(
             t, y, k=degree, bc_type=(natural, natural) if natural else None, axis=0)
-        # Derivatives 0 .. h-1 at both ends for GCVSPL's polynomial continuation.
-        self._ends = [np.stack([self._bspline(x_end, nu=d) for d in range(h)])
-                      for x_end in (t[0], t[-1])]
+        self._end_derivatives: list[np.ndarray] | None = None
+
+    @property
+    def _ends(self) -> list[np.ndarray]:
+        """Derivatives 0 .. h-1 at both ends for GCVSPL's polynomial continuation (computed
+        when first needed: most evaluations lie inside the data)."""
+        if self._end_derivatives is None:
+            self._end_derivatives = [
+                np.stack([self._bspline(x_end, nu=d) for d in range(self.half_order)])
+                for x_end in (self.time[0], self.time[-1])]
+        return self._end_derivatives
 
     def _derivative_2d(self, tq: np.ndarray, order: int) -> np.ndarray:
         h = self.half_order
@@ -73,10 +81,11 @@ class CoordinateSpline:
             return self._gcvspl.evaluate(tq, order)
         out = np.asarray(self._bspline(tq, nu=order), dtype=float).reshape(
             tq.size, self.n_columns)
-        for mask, x_end, derivs in ((tq < self.time[0], self.time[0], self._ends[0]),
-                                    (tq >= self.time[-1], self.time[-1], self._ends[1])):
+        for mask, x_end, end in ((tq < self.time[0], self.time[0], 0),
+                                 (tq >= self.time[-1], self.time[-1], 1)):
             if not np.any(mask):
                 continue
+            derivs = self._ends[end]
             dx = (tq[mask] - x_end)[:, None]
             ext = np.zeros((int(mask.sum()), self.n_columns))
             for j in range(h - order):
