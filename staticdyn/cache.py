@@ -37,6 +37,10 @@ from typing import Any
 CACHE_DIR_VARIABLE = "STATICDYN_CACHE_DIR"
 #: Environment variable turning the cache off (``0``, ``off``, ``no``, ``false``).
 CACHE_VARIABLE = "STATICDYN_CACHE"
+#: Set by a process for the compiler process it starts (:mod:`staticdyn.model.compiled`), so
+#: that the child files its library under the parent's code version, even if the source
+#: changed in between.
+CODE_VERSION_VARIABLE = "STATICDYN_CODE_VERSION"
 _OFF = ("0", "off", "no", "false")
 _MAGIC = b"staticdyn-cache 1\n"
 #: The cache's folders: serialized functions, compiled libraries. Each holds one folder per
@@ -91,6 +95,9 @@ def code_version() -> str:
     """A digest of what a cached function depends on besides the model: the staticdyn
     version and source files (so editing the code invalidates the cache) and CasADi's
     version (its serialization format)."""
+    inherited = os.environ.get(CODE_VERSION_VARIABLE, "").strip()
+    if inherited:
+        return inherited
     import casadi
 
     from staticdyn import __version__

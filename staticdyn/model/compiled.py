@@ -173,7 +173,8 @@ def _start_background(key: str) -> None:
         subprocess.Popen([sys.executable, "-m", "staticdyn.model.compiled", key],
                          stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL, start_new_session=True,
-                         env={**os.environ, COMPILE_VARIABLE: "off", "PYTHONPATH": path})
+                         env={**os.environ, COMPILE_VARIABLE: "off", "PYTHONPATH": path,
+                              cache.CODE_VERSION_VARIABLE: cache.code_version()})
     except OSError:
         cache.discard(compiled_paths(key)[3])
 
@@ -217,7 +218,8 @@ def compile_entry(function: casadi.Function, key: str) -> bool:
 
 
 def _check(function: casadi.Function, compiled: casadi.Function) -> str | None:
-    """None when ``compiled`` gives ``function``'s outputs on a few test inputs; else why not."""
+    """None when ``compiled`` gives exactly ``function``'s outputs on a few test inputs; else
+    why not."""
     generator = np.random.default_rng(0)
     for trial in range(3):
         inputs = [generator.uniform(-1.0, 1.0, function.size_in(i)) for i in
@@ -226,7 +228,7 @@ def _check(function: casadi.Function, compiled: casadi.Function) -> str | None:
         got = compiled.call(inputs)
         for i, (a, b) in enumerate(zip(expected, got, strict=True)):
             a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-            if not np.allclose(a, b, rtol=1e-12, atol=1e-12, equal_nan=True):
+            if not np.array_equal(a, b, equal_nan=True):  # the same operations: exactly
                 return (f"compiled {function.name()} differs from CasADi's evaluation "
                         f"(output {i}, test {trial}): max |difference| "
                         f"{np.nanmax(np.abs(a - b)):.3g}")
