@@ -267,7 +267,9 @@ def test_batch_interrupted_by_ctrl_c_resumes_where_it_stopped(project, client):
     is done: the summary holds the finished trials, no half-written trial folder is left; run
     again, the batch runs only the others."""
     manifest = project / "long.csv"
-    rows = [f"whole_{k},subject01_gait2354,{FILES},,,6,static," for k in range(8)]
+    # enough trials that the batch cannot finish them all before the signal reaches it, even
+    # when this process is starved on a loaded machine (8 could: a trial is ~0.2 s)
+    rows = [f"whole_{k},subject01_gait2354,{FILES},,,6,static," for k in range(30)]
     manifest.write_text("\n".join([HEADER, *rows]) + "\n")
     out = project / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "staticdyn.cli", "batch", "--manifest",
