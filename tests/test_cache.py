@@ -196,7 +196,12 @@ def test_damaged_library_is_removed_and_not_loaded(compiled_kinematics):
     library, checksum, _, _ = compiled.compiled_paths(key)
     content = bytearray(library.read_bytes())
     content[len(content) // 2] ^= 0xFF
-    library.write_bytes(bytes(content))
+    # a new file in its place, as a damaged download or copy would be: writing into the file
+    # itself would change the pages of the library this process already has loaded (the
+    # fixture's), and crash it at exit
+    damaged = library.with_name(library.name + ".damaged")
+    damaged.write_bytes(bytes(content))
+    os.replace(damaged, library)
     assert compiled.load_compiled(key) is None
     assert not library.exists() and not checksum.exists()
 
