@@ -267,9 +267,11 @@ def test_batch_interrupted_by_ctrl_c_resumes_where_it_stopped(project, client):
     is done: the summary holds the finished trials, no half-written trial folder is left; run
     again, the batch runs only the others."""
     manifest = project / "long.csv"
-    # enough trials that the batch cannot finish them all before the signal reaches it, even
-    # when this process is starved on a loaded machine (8 could: a trial is ~0.2 s)
-    rows = [f"whole_{k},subject01_gait2354,{FILES},,,6,static," for k in range(30)]
+    # enough trials that the batch cannot finish them all before the signal reaches it: with
+    # the functions cached by earlier tests a worker runs a trial in ~0.05 s and its results
+    # can reach the client in a burst (8 and 30 trials both ended before the signal in a
+    # whole-suite run)
+    rows = [f"whole_{k},subject01_gait2354,{FILES},,,6,static," for k in range(120)]
     manifest.write_text("\n".join([HEADER, *rows]) + "\n")
     out = project / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "staticdyn.cli", "batch", "--manifest",
