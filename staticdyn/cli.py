@@ -124,7 +124,8 @@ def command_static(args: argparse.Namespace) -> int:
     solution = static_optimization(
         model, args.coordinates, moments=args.moments, loads=args.loads, muscles=args.muscles,
         criterion=args.criterion, exponent=args.exponent, reserves=args.reserves,
-        backend=args.backend, start=args.start, end=args.end, lowpass=args.lowpass)
+        backend=args.backend, start=args.start, end=args.end, lowpass=args.lowpass,
+        moment_arms=args.moment_arms)
     contact = None
     if args.contact:  # on the kinematics the solution was solved on (not processed again)
         contact = joint_contact_forces(model, solution.kinematics, solution.forces, args.loads,
@@ -329,6 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--exponent", type=float, default=2.0)
     p.add_argument("--reserves", type=Path, default=None,
                    help="OpenSim actuator .xml (reserves and residuals)")
+    p.add_argument("--moment-arms", type=Path, default=None, metavar="CSV",
+                   help="constant moment arms instead of the paths' (a 'muscle' column, then "
+                        "a column per coordinate, m)")
     p.add_argument("--backend", choices=("auto", "daqp", "osqp", "cvxpy"), default="auto",
                    help="auto (default): daqp for --exponent 2, cvxpy otherwise (daqp and osqp "
                         "solve exponent 2 only); summary.json records the backend used")
@@ -460,9 +464,12 @@ def build_parser() -> argparse.ArgumentParser:
     add_batch_parser(commands)
 
     p = commands.add_parser("scenario", help="a study of a seed paper (docs/scenarios/)")
+    from staticdyn.scenarios.gait2d.command import add_gait2d_parser
     from staticdyn.scenarios.jump.command import add_jump_parser
 
-    add_jump_parser(p.add_subparsers(dest="scenario", required=True))
+    scenarios = p.add_subparsers(dest="scenario", required=True)
+    add_jump_parser(scenarios)
+    add_gait2d_parser(scenarios)
     return parser
 
 

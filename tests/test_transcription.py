@@ -494,3 +494,48 @@ def test_assembled_derivatives_equal_casadis_on_the_gait_problems(name, skeletal
     problem = build_problem(name, skeletal_dynamics=skeletal, tendon=tendon).problem
     for key, value in _derivative_errors(problem, 3, method, hessian).items():
         assert value < 1e-10, (key, value)
+
+
+def _with_windows(problem: OptimalControlProblem) -> OptimalControlProblem:
+    """The toy problem plus two path constraints holding in windows (phases) only."""
+    sx = casadi.SX
+    x, u, q, t = sx.sym("x", 2), sx.sym("u", 1), sx.sym("p", 1), sx.sym("t")
+    early = casadi.Function("early", [x, u, q, t], [casadi.vertcat(x[0] - 0.1 * t, u[0] ** 2)])
+    late = casadi.Function("late", [x, u, q, t], [x[1] * x[0]])
+    windows = [PathConstraint("early", early, [0.0, -np.inf], [0.0, 40.0], window=(0.0, 0.5)),
+               PathConstraint("late", late, -1.0, 1.0, window=(0.5, 1.0))]
+    return OptimalControlProblem(
+        problem.name, problem.states, problem.controls, problem.parameters, problem.dynamics,
+        goals=problem.goals, path_constraints=list(problem.path_constraints) + windows,
+        final_time=problem.final_time, dynamics_jacobian=problem.dynamics_jacobian,
+        guess=problem.guess)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("free_final_time", [False, True])
+def test_windowed_path_constraints_hold_at_their_grid_points_only(method, free_final_time):
+    problem = _with_windows(_toy_with_given_jacobian(True, free_final_time))
+    transcription = transcribe(problem, 4, method)
+    blocks = {block.name: block for block in transcription.blocks}
+    grid = transcription.grid
+    early, late = blocks["path constraint early"], blocks["path constraint late"]
+    assert [grid[k] for k in early.nodes] == [g for g in grid if g <= 0.5 + 1e-9]
+    assert [grid[k] for k in late.nodes] == [g for g in grid if g >= 0.5 - 1e-9]
+    assert blocks["path constraint path"].nodes == tuple(range(grid.size))
+    # the node derivatives of windowed blocks equal CasADi's own
+    for name, value in _derivative_errors(problem, 4, method).items():
+        assert value < 1e-12, (name, value)
+
+
+def test_a_window_must_hold_a_grid_point_and_lie_in_the_duration():
+    sx = casadi.SX
+    x, u, p, t = sx.sym("x", 2), sx.sym("u", 1), sx.sym("p", 0), sx.sym("t")
+    function = casadi.Function("g", [x, u, p, t], [x[0]])
+    with pytest.raises(ValueError, match="window"):
+        PathConstraint("g", function, window=(0.6, 0.4))
+    with pytest.raises(ValueError, match="window"):
+        PathConstraint("g", function, window=(-0.1, 0.4))
+    constraint = PathConstraint("g", function, window=(0.3, 0.4))
+    with pytest.raises(ValueError, match="holds no grid point"):
+        constraint.grid_columns(np.linspace(0.0, 1.0, 3))
+    assert constraint.grid_columns(np.linspace(0.0, 1.0, 11)) == slice(3, 5)

@@ -173,9 +173,15 @@ class _BoundedFunction:
         return int(self.function.numel_out(0))
 
 
+#: Fractions of the duration within which a grid point still counts as inside a
+#: :attr:`PathConstraint.window` (the grid's fractions are k/N up to rounding).
+WINDOW_TOLERANCE = 1e-9
+
+
 @dataclass(frozen=True)
 class PathConstraint(_BoundedFunction):
-    """``lower <= function(x, u, p, t) <= upper`` at every grid point of the transcription.
+    """``lower <= function(x, u, p, t) <= upper`` at every grid point of the transcription, or
+    at those inside its ``window``.
 
     Attributes
     ----------
@@ -183,7 +189,65 @@ class PathConstraint(_BoundedFunction):
     lower, upper : scalar or (n_g,); equal for an equality (default 0, i.e. a residual).
     labels : (n_g,) names of the components, used in diagnostics (default "0", "1", ...).
     scale : g is divided by it (and so are the bounds); the magnitude g takes.
+    window : None (every grid point), or (start, end) fractions of the duration, 0 ≤ start ≤
+        end ≤ 1: the constraint holds at the grid points inside, ends included (to
+        :data:`WINDOW_TOLERANCE`), and nowhere else — a phase of a motion (a foot flat on the
+        floor in single support only). Put the window's ends on mesh points (a fraction k/N of
+        an N-interval mesh) so that each phase owns whole intervals; a window holding no grid
+        point is refused when the problem is transcribed.
+    mesh_points_only : enforce it at the mesh points only, not at the scheme's interior
+        points (Hermite–Simpson midpoints, Radau collocation points): a holonomic constraint
+        on the coordinates (a foot pinned to the floor) imposed at every grid point of a scheme
+        whose controls are interpolated within an interval asks more of each interval than
+        its controls can give (locking).
     """
+
+    window: tuple[float, float] | None = None
+    mesh_points_only: bool = False
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.window is None:
+            return
+        try:
+            start, end = (float(value) for value in self.window)
+        except (TypeError, ValueError):
+            raise ValueError(f"constraint {self.name!r}: window must be (start, end) fractions "
+                             f"of the duration, got {self.window!r}") from None
+        if not (0.0 <= start <= end <= 1.0):
+            raise ValueError(f"constraint {self.name!r}: window ({start}, {end}) must satisfy "
+                             "0 <= start <= end <= 1 (fractions of the duration)")
+        object.__setattr__(self, "window", (start, end))
+
+    def grid_columns(self, grid: np.ndarray, is_mesh_point: np.ndarray | None = None) -> slice:
+        """The grid points (``grid``: fractions of the duration, increasing; ``is_mesh_point``
+        which of them are mesh points, needed with :attr:`mesh_points_only`) the constraint
+        holds at, as a slice of the grid's indices.
+
+        Raises
+        ------
+        ValueError
+            If the window holds no grid point.
+        """
+        grid = np.asarray(grid, dtype=float)
+        selected = np.ones(grid.size, dtype=bool)
+        if self.mesh_points_only:
+            if is_mesh_point is None:
+                raise ValueError(f"constraint {self.name!r}: mesh_points_only needs the mesh "
+                                 "points of the grid")
+            selected &= np.asarray(is_mesh_point, dtype=bool)
+        if self.window is not None:
+            start, end = self.window
+            selected &= (grid >= start - WINDOW_TOLERANCE) & (grid <= end + WINDOW_TOLERANCE)
+        inside = np.flatnonzero(selected)
+        if inside.size == 0:
+            raise ValueError(f"constraint {self.name!r}: window {self.window} holds no grid "
+                             "point of the transcription")
+        step = int(inside[1] - inside[0]) if inside.size > 1 else 1
+        if np.any(np.diff(inside) != step):  # the mesh points of a scheme are equally spaced
+            raise ValueError(f"constraint {self.name!r}: its grid points are not equally "
+                             "spaced in the grid")
+        return slice(int(inside[0]), int(inside[-1]) + 1, step)
 
 
 @dataclass(frozen=True)
@@ -308,7 +372,8 @@ class OptimalControlProblem:
     name : used in logs and output files.
     states, controls, parameters : sequences of :class:`Variable` (n_states >= 1).
     dynamics : casadi.Function (x, u, p, t) -> xdot (n_states,).
-    path_constraints : :class:`PathConstraint` s, enforced at every grid point.
+    path_constraints : :class:`PathConstraint` s, enforced at every grid point (or within
+        their windows).
     goals : :class:`IntegralGoal` / :class:`EndpointGoal` s; the objective is their sum.
     endpoint_constraints : :class:`EndpointConstraint` s.
     initial_time : s, fixed.

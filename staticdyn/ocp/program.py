@@ -21,7 +21,11 @@ from staticdyn.ocp.problem import (
     OptimalControlProblem,
     Variable,
 )
-from staticdyn.ocp.schemes import RADAU_DIFFERENTIATION, RADAU_EXTRAPOLATION
+from staticdyn.ocp.schemes import (
+    RADAU_DIFFERENTIATION,
+    RADAU_EXTRAPOLATION,
+    collocation_grid,
+)
 
 
 @dataclass(frozen=True)
@@ -154,6 +158,7 @@ def program_expressions(problem: OptimalControlProblem, method: str, mesh: np.nd
         return function(*arguments, parameter_argument(function, p_index, parameters, kind),
                         t0, tf)
 
+    is_mesh_point = collocation_grid(method, mesh)[1]
     builder = ConstraintBuilder()
     inverse_state_scale = casadi.diag(casadi.DM([1.0 / v.scale for v in problem.states]))
     step_matrix = span * casadi.diag(casadi.DM(steps))  # (n_intervals, n_intervals) h_k
@@ -203,8 +208,10 @@ def program_expressions(problem: OptimalControlProblem, method: str, mesh: np.nd
                         rows[:, 0] - casadi.mtimes(rows[:, 1:4], casadi.DM(RADAU_EXTRAPOLATION)))
 
     for constraint in problem.path_constraints:
-        values = at_nodes(constraint.function) / constraint.scale
-        builder.add(f"path constraint {constraint.name}", constraint.labels, range(n), values,
+        columns = constraint.grid_columns(grid, is_mesh_point)  # all, or its window's
+        values = at_nodes(constraint.function, columns) / constraint.scale
+        builder.add(f"path constraint {constraint.name}", constraint.labels,
+                    range(n)[columns], values,
                     np.asarray(constraint.lower) / constraint.scale,
                     np.asarray(constraint.upper) / constraint.scale)
     for constraint in problem.endpoint_constraints:

@@ -6,7 +6,8 @@ the program's expressions (defects, path and endpoint constraints, goals) in
 :mod:`staticdyn.ocp.derivatives`.
 
 Path constraints are enforced at **every grid point** (mesh points and midpoints for
-Hermite–Simpson, the initial time and all collocation points for Radau). Integral goals use the
+Hermite–Simpson, the initial time and all collocation points for Radau), or at those inside a
+constraint's window (:attr:`~staticdyn.ocp.problem.PathConstraint.window`). Integral goals use the
 scheme's quadrature (trapezoid, Simpson, Radau weights). Each model function is evaluated once,
 by ``Function.map`` over the stacked (n, n_grid) node matrices, with the parameter input
 reduced (not repeated); nothing is unrolled per node in Python, so the expression graph has the

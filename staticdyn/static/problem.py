@@ -53,6 +53,12 @@ class StaticProblem:
         the moment balance. Off by default, as in OpenSim 4.6's Static Optimization (its
         ``use_muscle_physiology`` scales activation by the active fiber force only) and in A&P
         Eq. 12 (F = a f(F0, l, v)).
+    moment_arms : None (the muscle paths' moment arms at every frame, as OpenSim), or
+        constant moment arms R, m: a (n_coordinates, n_muscles) nested tuple in model order
+        (:func:`constant_moment_arms` builds it from a table), used at every frame instead of
+        the paths' (a model whose moment matrix is given, e.g. the constant R of a
+        predictive-dynamics paper). The muscle-tendon lengths and speeds that FLV muscles need
+        still come from the paths.
     """
 
     model: Model
@@ -63,6 +69,7 @@ class StaticProblem:
     specific_tension: float = SPECIFIC_TENSION
     passive_forces: bool = False
     coordinates: tuple[str, ...] | None = None
+    moment_arms: tuple[tuple[float, ...], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.muscles not in MUSCLE_MODELS:
@@ -71,6 +78,13 @@ class StaticProblem:
             raise DataError(f"criterion must be one of {CRITERIA}, got {self.criterion!r}")
         if not self.exponent >= 1:
             raise DataError(f"exponent must be ≥ 1 (a convex criterion), got {self.exponent}")
+        if self.moment_arms is not None:
+            arms = np.asarray(self.moment_arms, dtype=float)
+            expected = (self.model.n_coordinates, self.model.n_muscles)
+            if arms.shape != expected or not np.all(np.isfinite(arms)):
+                raise DataError(f"moment_arms must be {expected} finite values (coordinates × "
+                                f"muscles of model {self.model.name!r}), got {arms.shape}")
+            object.__setattr__(self, "moment_arms", tuple(map(tuple, arms.tolist())))
         names = set(self.model.coordinate_names)
         unknown = [c for c in self.coordinates or () if c not in names]
         if unknown:
@@ -85,9 +99,56 @@ class StaticProblem:
                                 f"{self.model.name!r} lacks")
 
     @property
+    def moment_arm_matrix(self) -> np.ndarray | None:
+        """(n_coordinates, n_muscles) m of :attr:`moment_arms`, or None."""
+        return None if self.moment_arms is None else np.array(self.moment_arms, dtype=float)
+
+    @property
     def reserve_names(self) -> list[str]:
         """Reserve actuator names, in order."""
         return [r.name for r in self.reserves]
+
+
+def constant_moment_arms(model: Model, arms) -> tuple[tuple[float, ...], ...]:
+    """Constant moment arms for :attr:`StaticProblem.moment_arms` from a table.
+
+    Parameters
+    ----------
+    arms : DataFrame with one row per muscle (index, or a ``muscle`` column, of muscle names)
+        and a column per coordinate (m; every muscle of the model needs a row, coordinates
+        without a column get 0); a mapping ``{muscle: {coordinate: m}}``; or a
+        (n_coordinates, n_muscles) array in model order.
+
+    Raises
+    ------
+    DataError
+        For a muscle or coordinate the model lacks, a model muscle without a row, or a
+        non-finite value.
+    """
+    import pandas as pd
+
+    if isinstance(arms, np.ndarray | list | tuple):
+        matrix = np.asarray(arms, dtype=float)
+    else:
+        table = pd.DataFrame(arms).T if isinstance(arms, dict) else arms
+        if "muscle" in table.columns:
+            table = table.set_index("muscle")
+        unknown = [m for m in table.index if m not in model.muscle_names]
+        missing = [m for m in model.muscle_names if m not in table.index]
+        bad = [c for c in table.columns if c not in model.coordinate_names]
+        if unknown or missing or bad:
+            raise DataError(f"moment arms: muscles not in model {model.name!r}: {unknown}; "
+                            f"muscles without a row: {missing}; columns not coordinates: {bad}")
+        matrix = np.zeros((model.n_coordinates, model.n_muscles))
+        for j, muscle in enumerate(model.muscle_names):
+            for coordinate in table.columns:
+                matrix[model.coordinate_index(coordinate), j] = float(
+                    table.loc[muscle, coordinate])
+    expected = (model.n_coordinates, model.n_muscles)
+    if matrix.shape != expected or not np.all(np.isfinite(matrix)):
+        raise DataError(f"moment arms: expected {expected} finite values (coordinates × muscles)"
+                        f", got {matrix.shape}")
+    return tuple(map(tuple, matrix.tolist()))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from staticdyn.static.physiology import muscle_force_factors
 from staticdyn.static.problem import (
     FrameData,
     StaticProblem,
+    constant_moment_arms,
     reserve_bounds,
     reserve_generalized_forces,
 )
@@ -183,7 +184,12 @@ def assemble(problem: StaticProblem, kinematics: Kinematics,
     """Build the per-frame matrices of ``problem`` along ``kinematics``."""
     model = problem.model
     paths = muscle_paths(model, kinematics.q, kinematics.qd)
-    moment_arms = np.transpose(paths["moment_arms"], (0, 2, 1))
+    if problem.moment_arms is None:
+        moment_arms = np.transpose(paths["moment_arms"], (0, 2, 1))
+    else:  # constant: the same matrix at every frame
+        moment_arms = np.broadcast_to(problem.moment_arm_matrix,
+                                      (kinematics.time.size, model.n_coordinates,
+                                       model.n_muscles)).copy()
     factors = muscle_force_factors(problem, paths["length"], paths["lengthening_speed"])
     reserves = problem.reserves
     reserve_columns = reserve_generalized_forces(model, reserves, kinematics.q)
@@ -280,12 +286,27 @@ def solve_static_problem(problem: StaticProblem, kinematics: Kinematics, target:
     )
 
 
+def _read_moment_arms(path: str | Path) -> pd.DataFrame:
+    """A moment-arm table from CSV: a ``muscle`` column, then a column per coordinate (m)."""
+    path = Path(path)
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError) as error:
+        if isinstance(error, FileNotFoundError):
+            raise
+        raise DataError(f"{path}: not a moment-arm table ({error})") from None
+    if "muscle" not in table.columns:
+        raise DataError(f"{path}: no 'muscle' column (a row per muscle, a column per "
+                        "coordinate, m)")
+    return table
+
+
 def static_optimization(model: Model, coordinates: pd.DataFrame | str | Path,
                         moments: pd.DataFrame | str | Path | None = None, loads=None, *,
                         muscles: str = "flv", criterion: str = "activation",
                         exponent: float = 2, reserves=None, backend: str = "auto",
                         start: float | None = None, end: float | None = None,
-                        lowpass: float | None = None) -> StaticSolution:
+                        lowpass: float | None = None, moment_arms=None) -> StaticSolution:
     """Static optimization over a motion, as OpenSim's Static Optimization tool.
 
     Parameters
@@ -302,14 +323,22 @@ def static_optimization(model: Model, coordinates: pd.DataFrame | str | Path,
     backend : ``auto`` (default: ``daqp``, the fastest measured, for exponent 2, ``cvxpy``
         otherwise), ``daqp``, ``osqp`` (exponent 2 only) or ``cvxpy`` (any exponent ≥ 1).
     start, end : time range (s); lowpass : cutoff frequency for the coordinates (Hz).
+    moment_arms : constant moment arms instead of the paths' at every frame: a table (a row
+        per muscle, a column per coordinate, m), a CSV path of one (a ``muscle`` column), or
+        anything :func:`~staticdyn.static.problem.constant_moment_arms` takes.
 
     Returns
     -------
     StaticSolution (frames are AnalyzeTool's: q from the filtered samples, q̇ and q̈ from
     quintic splines, as OpenSim's Static Optimization).
     """
+    if moment_arms is not None:
+        if isinstance(moment_arms, str | Path):
+            moment_arms = _read_moment_arms(moment_arms)
+        moment_arms = constant_moment_arms(model, moment_arms)
     problem = StaticProblem(model, muscles=muscles, criterion=criterion,
-                            exponent=float(exponent), reserves=load_reserves(model, reserves))
+                            exponent=float(exponent), reserves=load_reserves(model, reserves),
+                            moment_arms=moment_arms)
     kinematics = process_kinematics(model, coordinates, lowpass=lowpass, start=start, end=end,
                                     tool="analyze")
     if moments is not None:
