@@ -538,4 +538,27 @@ def test_a_window_must_hold_a_grid_point_and_lie_in_the_duration():
     constraint = PathConstraint("g", function, window=(0.3, 0.4))
     with pytest.raises(ValueError, match="holds no grid point"):
         constraint.grid_columns(np.linspace(0.0, 1.0, 3))
-    assert constraint.grid_columns(np.linspace(0.0, 1.0, 11)) == slice(3, 5)
+    assert constraint.grid_columns(np.linspace(0.0, 1.0, 11)) == slice(3, 5, 1)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_mesh_point_constraints_hold_at_the_mesh_points_only(method):
+    problem = _toy_with_given_jacobian(True, False)
+    sx = casadi.SX
+    x, u, q, t = sx.sym("x", 2), sx.sym("u", 1), sx.sym("p", 1), sx.sym("t")
+    pinned = casadi.Function("pinned", [x, u, q, t], [x[0] ** 2 - 0.1 * t])
+    constraints = [PathConstraint("pinned", pinned, 0.0, 0.0, mesh_points_only=True),
+                   PathConstraint("pinned late", pinned, 0.0, 0.0, mesh_points_only=True,
+                                  window=(0.5, 1.0))]
+    problem = OptimalControlProblem(
+        problem.name, problem.states, problem.controls, problem.parameters, problem.dynamics,
+        goals=problem.goals, path_constraints=constraints, final_time=problem.final_time,
+        dynamics_jacobian=problem.dynamics_jacobian, guess=problem.guess)
+    transcription = transcribe(problem, 4, method)
+    blocks = {block.name: block for block in transcription.blocks}
+    mesh = [k for k in range(transcription.n_grid) if transcription.is_mesh_point[k]]
+    assert list(blocks["path constraint pinned"].nodes) == mesh
+    assert list(blocks["path constraint pinned late"].nodes) == [
+        k for k in mesh if transcription.grid[k] >= 0.5 - 1e-9]
+    for name, value in _derivative_errors(problem, 4, method).items():
+        assert value < 1e-12, (name, value)

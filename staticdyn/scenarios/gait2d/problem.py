@@ -53,8 +53,8 @@ from staticdyn.ocp import (
 )
 from staticdyn.scenarios.gait2d.model import GaitModel
 
-__all__ = ["GaitSolve", "Phases", "gait_guess", "gait_problem", "ground_reaction_function",
-           "node_torques", "phases", "solve_gait"]
+__all__ = ["CONTACT_GUESS_SINK", "GaitSolve", "Phases", "contact_guess", "gait_guess",
+           "gait_problem", "ground_reaction_function", "node_torques", "phases", "solve_gait"]
 
 #: s, times this close to toe-off count as single support (the grid's rounding).
 _PHASE_TOLERANCE = 1e-9
@@ -199,7 +199,8 @@ def gait_problem(model: GaitModel) -> OptimalControlProblem:
         pelvis = [model.index(c) for c in ("pelvis_tilt", "pelvis_tx", "pelvis_ty")]
         path.append(PathConstraint("pelvis residuals", _function(
             model, "pelvis_residuals", lambda q, qd, qdd, f, t: torques(q, qd, qdd, t)[pelvis]),
-            0.0, 0.0, labels=["pelvis_tilt", "pelvis_tx", "pelvis_ty"], scale=weight / 10.0))
+            0.0, 0.0, labels=["pelvis_tilt", "pelvis_tx", "pelvis_ty"], scale=weight / 10.0,
+            window=(_AFTER_START, 1.0)))  # at t = 0: the symmetry with t = T
     else:
         path += _zmp_constraints(model, weight)
 
@@ -374,6 +375,21 @@ def gait_guess(model: GaitModel) -> Guess:
                  state_names=tuple(names + [f"{c}_speed" for c in names]),
                  control_names=tuple([f"{c}_acceleration" for c in names]
                                      + [f"{m}_force" for m in model.muscles]))
+
+
+#: m, how far the contact guess lowers the pelvis below the ZMP step's (whose foot points
+#: touch the floor): about the contact spheres' indentation under body weight.
+CONTACT_GUESS_SINK = 0.004
+
+
+def contact_guess(solution: DynamicSolution, sink: float = CONTACT_GUESS_SINK) -> Guess:
+    """A guess for the contact ground from a ZMP step's solution: its trajectories, the pelvis
+    lowered by ``sink`` so that the spheres under the loaded feet press into the floor."""
+    states = solution.states.copy()
+    states["pelvis_ty"] -= sink
+    return Guess(solution.time.copy(), states.to_numpy(), solution.controls.to_numpy(),
+                 state_names=tuple(states.columns),
+                 control_names=tuple(solution.controls.columns))
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import html
 import time as wallclock
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +21,10 @@ import pandas as pd
 
 from staticdyn.scenarios.gait2d.model import GaitModel, gait_model
 from staticdyn.scenarios.gait2d.problem import (
+    CONTACT_GUESS_SINK,
     GaitSolve,
     _function,
+    contact_guess,
     ground_reaction_function,
     node_torques,
     solve_gait,
@@ -33,8 +36,8 @@ from staticdyn.scenarios.gait2d.static_comparison import (
     ground_reaction_table,
 )
 
-__all__ = ["SEED_SOLVE_SECONDS", "StepOutputs", "double_hump", "left_cycle", "run_gait2d",
-           "step_outputs", "two_strides"]
+__all__ = ["SEED_SOLVE_SECONDS", "StepOutputs", "double_hump", "ground_difference",
+           "left_cycle", "run_gait2d", "step_outputs", "two_strides"]
 
 #: s, the seed's only number (§5: "about 30 seconds" to the optimum, SQP on B-splines).
 SEED_SOLVE_SECONDS = 30.0
@@ -298,6 +301,36 @@ def _summary(model: GaitModel, solve: GaitSolve, outputs: StepOutputs, static: d
     }
 
 
+def ground_difference(zmp_model: GaitModel, zmp: GaitSolve, model: GaitModel,
+                      outputs: StepOutputs) -> dict:
+    """The contact step beside the ZMP step (same mesh): objectives and their terms, the
+    largest differences of the vertical and fore-aft ground reactions (body weights), of the
+    joint angles (deg) and torques (N m), and both left-foot vertical-force humps."""
+    reference = step_outputs(zmp_model, zmp)
+    spec = model.spec
+    weight = model.skeleton.body_weight
+    cycle = np.concatenate([outputs.time, outputs.time[1:] + spec.step_time])
+    cycle = cycle / (2.0 * spec.step_time)
+    stance = (1.0 + spec.double_support_fraction) / 2.0
+    joints = [model.index(c) for c in model.joints]
+    return {
+        "zmp_status": zmp.solution.status, "zmp_iterations": zmp.solution.iterations,
+        "zmp_solve_seconds": zmp.solution.solve_seconds,
+        "zmp_objective": zmp.solution.objective,
+        "zmp_objective_terms": zmp.solution.objective_terms,
+        "max_abs_vertical_grf_difference_bw": float(np.abs(
+            outputs.loads[:, [1, 4]] - reference.loads[:, [1, 4]]).max() / weight),
+        "max_abs_fore_aft_grf_difference_bw": float(np.abs(
+            outputs.loads[:, [0, 3]] - reference.loads[:, [0, 3]]).max() / weight),
+        "max_abs_joint_angle_difference_deg": float(np.degrees(np.abs(
+            outputs.q[:, joints] - reference.q[:, joints]).max())),
+        "max_abs_joint_torque_difference_n_m": float(np.abs(
+            outputs.torques[:, joints] - reference.torques[:, joints]).max()),
+        "zmp_left_vertical_grf": double_hump(
+            cycle, left_cycle(reference.loads[:, 1], reference.loads[:, 4]), weight, stance),
+    }
+
+
 def run_gait2d(spec: Gait2DSpec, out: str | Path, *, progress: bool = True,
                figures: bool = True) -> dict:
     """Solve and write the scenario into ``out`` (replaced as a whole on success).
@@ -313,12 +346,22 @@ def run_gait2d(spec: Gait2DSpec, out: str | Path, *, progress: bool = True,
 
     started = wallclock.perf_counter()
     model = gait_model(spec)
-    solve = solve_gait(model, progress=progress)
+    zmp = None
+    if spec.ground == "contact":  # from the ZMP step: the spheres need a walking guess
+        zmp_model = gait_model(replace(spec, ground="zmp"))
+        zmp = solve_gait(zmp_model, progress=progress)
+        solve = solve_gait(model, progress=progress, guess=contact_guess(zmp.solution))
+    else:
+        solve = solve_gait(model, progress=progress)
     solution = solve.solution
     outputs = step_outputs(model, solve)
     step_loads = ground_reaction_table(outputs.time, outputs.loads)
     static = compare_with_static(model, solution, external_loads(step_loads))
     summary = _summary(model, solve, outputs, static)
+    if zmp is not None:
+        summary["guess"] = "the zmp step (same mesh), pelvis lowered by " \
+                           f"{CONTACT_GUESS_SINK * 1e3:g} mm"
+        summary["zmp_comparison"] = ground_difference(zmp_model, zmp, model, outputs)
     time, _, loads = two_strides(model, outputs)
     strides = external_loads(ground_reaction_table(time, loads))
     with staged_directory(out) as staging:
