@@ -161,3 +161,30 @@ def test_cli_writes_the_summary_ground_reactions_and_figures(tmp_path):
     for name in ("solution.sto", "stick_figure.png", "joint_torques.png",
                  "ground_reactions.png", "muscle_forces.png", "static_vs_dynamic.csv"):
         assert (out / name).is_file(), name
+
+
+def test_static_optimization_reads_constant_moment_arms_from_csv(tmp_path):
+    from staticdyn.static.solve import static_optimization
+
+    model = gait_model(Gait2DSpec())
+    skeleton = model.skeleton
+    table = pd.DataFrame(model.moment_arms_full.T, columns=list(model.coordinates))
+    table.insert(0, "muscle", list(model.muscles))
+    path = tmp_path / "arms.csv"
+    table.to_csv(path, index=False)
+    time = np.linspace(0.0, 0.4, 8)
+    coordinates = pd.DataFrame({"time": time, **{c: np.zeros(8) for c in model.coordinates}})
+    coordinates["pelvis_ty"] = 0.9
+    coordinates["knee_angle_r"] = np.linspace(0.0, -1.2, 8)
+    coordinates.attrs["in_degrees"] = False
+    moments = pd.DataFrame({"time": time, **{c: np.zeros(8) for c in model.coordinates}})
+    moments["knee_angle_r"] = 30.0
+    solution = static_optimization(skeleton, coordinates, moments=moments, muscles="ideal",
+                                   moment_arms=path)
+    assert solution.success and solution.summary()["moment_arms"] == "constant"
+    forces = solution.muscle_forces.to_numpy()
+    assert np.allclose(forces, forces[0], atol=1e-9)
+    table.drop(columns="muscle").to_csv(path, index=False)
+    with pytest.raises(DataError, match="'muscle' column"):
+        static_optimization(skeleton, coordinates, moments=moments, muscles="ideal",
+                            moment_arms=path)

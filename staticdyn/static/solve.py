@@ -115,6 +115,7 @@ class StaticSolution:
             "muscles": self.problem.muscles,
             "criterion": self.problem.criterion,
             "exponent": self.problem.exponent,
+            "moment_arms": "paths" if self.problem.moment_arms is None else "constant",
             "iterations": self.iterations,
             "success": self.success,
             "message": self.message,

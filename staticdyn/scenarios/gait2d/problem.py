@@ -5,26 +5,32 @@ One symmetric step of T = L/v = 0.5 s from right heel strike to left heel strike
 q, q̇ (10 each), controls q̈ (10; the dynamics ẋ = [q̇; q̈] are exact) and the 16 muscle forces
 f (the seed's design variables, §4.1; 0 ≤ f ≤ f_max, Eq. 8). Joint torques by inverse dynamics
 with the ground reaction (Eq. 1); R f = τ on the hip, knee and ankle rows (Eq. 9); |τ| within
-the torque limits (Eq. 7); q within the model's ranges (Eq. 6). Objective, Eq. 5 as printed:
+the torque limits (Eq. 7); q within the model's ranges, the trunk's within Moco's (Eq. 6). Objective, Eq. 5 as printed:
 Σ_joints ∫ (τ / (τᵁ − τᴸ))² dt + Σ_muscles ∫ (f / f_max)² dt (hips, knees, ankles and lumbar:
 the pelvis's DOF carry no actuator and their residuals are zero).
 
 Symmetry (the seed's task constraints): q, q̇ and q̈ at T equal those at 0 with right and left
 swapped and pelvis_tx advanced by L. The muscle forces' symmetry follows: they enter only the
 objective and R f = τ, node by node, so each node's forces are the static optimum of its
-torques, and symmetric torques have symmetric optima (reported in the summary).
+torques, and symmetric torques have symmetric optima (reported in the summary). q̈ is
+interpolated linearly within each Hermite–Simpson interval (continuous, piecewise linear: the
+smoothness of the seed's 4th-order B-spline joint angles); the forces are free at every grid
+point.
 
 Ground ``zmp`` (the seed's): the phases of the step, with t_d = double_support_fraction × T:
 
 - double support [0, t_d]: the right heel (struck at x = 0) pivots on the floor, the left toe
-  (at x = flat foot length − L) pivots on the floor; the zero-moment point's load is shared
-  linearly, the right foot's share t/t_d, the left's the rest (the seed's linear transfer), each
-  share applied at the ZMP (Eq. 4, r_GRF = r_zmp); the ZMP lies between the left toe and the
-  right heel;
+  (at x = flat foot length − L) pivots on the floor; the ground reaction is shared linearly,
+  the right foot's share t/t_d, the left's the rest (the seed's linear transfer), each share at
+  its foot's pivot, so the ZMP moves linearly from the left toe to the right heel (an equality
+  on the motion); at t = 0 the left foot is flat and carries it all at the ZMP;
 - single support [t_d, T]: the right foot flat (heel and toe on the floor), the whole load on
-  it, the ZMP between its heel and toe (exact, Eq. 2); the left foot swings, its toe above
+  it at the ZMP, between its heel and toe (exact, Eq. 2); the left foot swings, its toe above
   ``swing_clearance`` sin(π s);
-- everywhere: F_y ≥ 0 (the ZMP bounds imply it), |F_x| ≤ μ F_y, no foot point below the floor.
+- everywhere: |F_x| ≤ μ F_y (so F_y ≥ 0), no foot point below the floor.
+
+The foot placements hold at the mesh points only, and a constraint at t = 0 that the symmetry
+with t = T imposes already is left out there (docs/scenarios/gait2d.md says why).
 
 Ground ``contact``: the model's four Hunt–Crossley contact spheres give the ground reaction
 (:mod:`staticdyn.model.contact`, as moco_2d_gait's own problems); the pelvis residuals of the
@@ -229,8 +235,9 @@ def gait_problem(model: GaitModel) -> OptimalControlProblem:
         name=f"gait2d-{spec.ground}", states=all_states, controls=controls, parameters=[],
         dynamics=dynamics, path_constraints=path, goals=goals,
         endpoint_constraints=[symmetry, advance], final_time=spec.step_time,
-        # free at the Hermite–Simpson midpoints: q̈ as in the toolkit's implicit problems, and
-        # the forces so that every grid point carries its own static optimum (Eq. 9 there)
+        # the forces free at the Hermite–Simpson midpoints, so that every grid point carries
+        # its own static optimum (Eq. 9 there); q̈ interpolated (free midpoint accelerations
+        # leave a mesh-to-midpoint oscillation the quadrature cannot see)
         derivative_controls=[v.name for v in forces])
 
 

@@ -176,7 +176,12 @@ def _figures(directory: Path, model: GaitModel, outputs: StepOutputs, static: di
 
     cycle = np.concatenate([outputs.time, outputs.time[1:] + spec.step_time])
     percent = 100.0 * cycle / (2.0 * spec.step_time)
-    toe_off = 100.0 * (1.0 + spec.double_support_fraction) / 2.0  # left toe-off, % of cycle
+    # left toe-off, % of the cycle: imposed by the ZMP phases; found from the force otherwise
+    toe_off = 100.0 * (1.0 + spec.double_support_fraction) / 2.0
+    if spec.ground == "contact":
+        left = left_cycle(outputs.loads[:, 1], outputs.loads[:, 4])
+        unloaded = np.flatnonzero((percent > 50.0) & (left < 0.01 * weight))
+        toe_off = float(percent[unloaded[0]]) if unloaded.size else toe_off
     index = model.index
 
     # Fig. 4: hip and knee torques of the left leg over its cycle
@@ -216,6 +221,7 @@ def _figures(directory: Path, model: GaitModel, outputs: StepOutputs, static: di
     # Fig. 6: normalized left-leg muscle forces, with static optimization on the same motion
     tables = static["tables"]
     figure, axes = plt.subplots(2, 4, figsize=(13, 5.5), sharex=True, sharey=True)
+    top = max(0.3, 1.08 * float((outputs.forces / model.max_forces).max()))
     for ax, (group, muscle) in zip(axes.ravel(), spec.muscle_groups, strict=True):
         j_r, j_l = model.muscles.index(f"{muscle}_r"), model.muscles.index(f"{muscle}_l")
         f_max = model.max_forces[j_l]
@@ -227,13 +233,14 @@ def _figures(directory: Path, model: GaitModel, outputs: StepOutputs, static: di
                 label="static optimization")
         ax.axvline(toe_off, color="0.6", linestyle=":")
         ax.set_title(f"{group} ({muscle}, f_max {f_max:g} N)", fontsize=9)
-        ax.set_ylim(-0.02, max(0.3, float(dynamic.max()) * 1.1))
+        ax.set_ylim(-0.02, top)
     for ax in axes[1]:
         ax.set_xlabel("gait cycle (%)")
     for ax in axes[:, 0]:
         ax.set_ylabel("force / f_max")
     axes[0, 0].legend(fontsize=7)
-    figure.suptitle("Normalized left-leg muscle forces over a gait cycle (toe-off dotted)")
+    figure.suptitle(f"Normalized left-leg muscle forces over a gait cycle (left toe-off "
+                    f"dotted, {toe_off:.0f} %)")
     figure.tight_layout()
     save(figure, "muscle_forces.png")
     return written
