@@ -5,9 +5,10 @@ One symmetric step of T = L/v = 0.5 s from right heel strike to left heel strike
 q, q̇ (10 each), controls q̈ (10; the dynamics ẋ = [q̇; q̈] are exact) and the 16 muscle forces
 f (the seed's design variables, §4.1; 0 ≤ f ≤ f_max, Eq. 8). Joint torques by inverse dynamics
 with the ground reaction (Eq. 1); R f = τ on the hip, knee and ankle rows (Eq. 9); |τ| within
-the torque limits (Eq. 7); q within the model's ranges, the trunk's within Moco's (Eq. 6). Objective, Eq. 5 as printed:
-Σ_joints ∫ (τ / (τᵁ − τᴸ))² dt + Σ_muscles ∫ (f / f_max)² dt (hips, knees, ankles and lumbar:
-the pelvis's DOF carry no actuator and their residuals are zero).
+the torque limits (Eq. 7); q within the model's ranges, the trunk's within Moco's (Eq. 6).
+Objective, Eq. 5 as printed: Σ_joints ∫ (τ / (τᵁ − τᴸ))² dt + Σ_muscles ∫ (f / f_max)² dt
+(hips, knees, ankles and lumbar: the pelvis's DOF carry no actuator and their residuals are
+zero).
 
 Symmetry (the seed's task constraints): q, q̇ and q̈ at T equal those at 0 with right and left
 swapped and pelvis_tx advanced by L. The muscle forces' symmetry follows: they enter only the
