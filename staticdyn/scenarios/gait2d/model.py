@@ -81,7 +81,7 @@ class GaitModel:
         (x, 0) is M_z = x F_y);
         ``contact_torques`` (q, qd, qdd) → τ (10,) with the contact spheres' loads;
         ``contact_loads`` (q, qd) → per foot (F_x, F_y, M_z about the ground origin) (6,);
-        ``foot_points`` (q) → [heel_r, toe_r, heel_l, toe_l] (x, y) (8,) m.
+        ``foot_point_function`` (q) → [heel_r, toe_r, heel_l, toe_l] (x, y) (8,) m.
     """
 
     def __init__(self, spec: Gait2DSpec) -> None:
