@@ -461,8 +461,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("scenario", help="a study of a seed paper (docs/scenarios/)")
     from staticdyn.scenarios.jump.command import add_jump_parser
+    from staticdyn.scenarios.running.command import add_running_parser
 
-    add_jump_parser(p.add_subparsers(dest="scenario", required=True))
+    scenarios = p.add_subparsers(dest="scenario", required=True)
+    add_jump_parser(scenarios)
+    add_running_parser(scenarios)
     return parser
 
 

@@ -2,4 +2,6 @@
 as data), its problem, its comparison and its report section.
 
 ``jump`` — the maximum-height jump of ``max_height_jump.txt`` (:mod:`staticdyn.scenarios.jump`).
+``running`` — optimality criteria for running, ``miller_2012_running_optimality.txt``
+(:mod:`staticdyn.scenarios.running`).
 """

@@ -1,0 +1,385 @@
+"""The running step as an optimal-control problem: the seed's criteria, its passive-moment
+penalty, the symmetric step at an imposed speed, and a synthetic running guess.
+
+One step (half a stride, right heel strike to left heel strike) is collocated with hard
+left/right symmetry (``staticdyn.gait.elements.half_cycle_symmetry``: the final state is the
+initial one mirrored, pelvis_tx excepted), which replaces the seed's periodicity penalties
+ε_θ and ε_ω; the mean speed is an endpoint constraint, the step time free within the seed's
+± 1 SD. Built from the planar gait layer (:mod:`staticdyn.gait.elements`): implicit skeletal
+dynamics with the Anderson 1999 passive joint moments in the residual, De Groote activation
+dynamics, rigid tendons.
+
+The criteria (seed §2c), per stride of the right leg's nine muscles, which under the step's
+symmetry is per step over both legs' eighteen (∫_stride Σ_R = ∫_step Σ_R+L):
+
+* OC1 MinCoT: E / (m Δx), E = ∫ (Σ_m Ė_m + 1.93 W/kg · m) dt (the seed squares it: same
+  minimiser);
+* OC2 MinAct: (1/t_stride) Σ_R ∫_stride a² dt = (1/(2 t_step)) Σ_R+L ∫_step a² dt;
+* OC3 MinStress: (1/t_stride) Σ_R ∫_stride (F/PCSA)² dt, PCSA = F_max/σ, in MPa².
+
+Each criterion is divided by its value at the common guess (the seed scaled each to the
+tracking solution's magnitude, factors unstated) and the penalty 0.001 ε_pas added, ε_pas =
+∫ Σ_j T_pas,j² dt (N² m² s) over hip, knee and ankle: the integral of the squared passive
+moments (A&P 2001's form), where the seed's words ("sum of the squared passive joint moment
+integrals") could also be read as Σ_j (∫ T_pas,j dt)².
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import casadi
+import numpy as np
+
+from staticdyn.gait.elements import (
+    GaitLayout,
+    _symbols,
+    average_speed_constraint,
+    displacement_parameter,
+    gait_dynamics,
+    gait_variables,
+    half_cycle_symmetry,
+    node_outputs,
+    skeletal_residual,
+)
+from staticdyn.gait.mirror import mirror_name
+from staticdyn.gait.problems import GaitProblem, _derivative_controls, _with_parameters
+from staticdyn.model.builtin import load_model
+from staticdyn.model.multibody import evaluate_frames, forward_kinematics_function
+from staticdyn.model.passive import ligament_torques_function
+from staticdyn.ocp.problem import (
+    EndpointFunction,
+    Guess,
+    IntegralGoal,
+    OptimalControlProblem,
+    Variable,
+)
+from staticdyn.scenarios.running.spec import CRITERIA, RunningSpec
+
+SX = casadi.SX
+
+__all__ = ["RunningModel", "build_running_model", "criterion_integrands", "criterion_values",
+           "running_problem", "synthetic_guess"]
+
+PASSIVE_AXES = ("hip_flexion", "knee_angle", "ankle_angle")
+#: The lumbar angle is locked by its bounds (its speed and acceleration follow from the
+#: dynamics defects; bounding them too, or pairing the fixed angle in the symmetry
+#: constraint, gives all-zero constraint Jacobian rows).
+LUMBAR = "/jointset/lumbar/lumbar/value"
+
+
+@dataclass(frozen=True)
+class RunningModel:
+    """The model, its layout, bounds and the functions every criterion's problem shares."""
+
+    spec: RunningSpec
+    layout: GaitLayout
+    states: tuple[Variable, ...]
+    controls: tuple[Variable, ...]
+    passive: casadi.Function  # (q, q̇) → (torque (n,), passive (3 per leg,))
+    integrands: dict[str, casadi.Function]  # criterion → (x, u, p, t) → per-time integrand
+
+    @property
+    def model(self):
+        return self.layout.model
+
+
+_MODELS: dict[tuple, Any] = {}
+
+
+def running_musculoskeletal_model(spec: RunningSpec):
+    """The spec's model with its contact changes (stiffness factor, toe spheres), memoized
+    (the model functions are cached per model object)."""
+    key = (spec.model, spec.contact_stiffness_factor, spec.toe_sphere, spec.toe_sphere_radius)
+    if key in _MODELS:
+        return _MODELS[key]
+    from staticdyn.model.model import ContactGeometry, SmoothSphereHalfSpaceForce
+
+    model = load_model(spec.model)
+    forces = [replace(f, parameters={**f.parameters, "stiffness": f.parameters["stiffness"]
+                                     * spec.contact_stiffness_factor})
+              for f in model.contact_forces]
+    geometry = list(model.contact_geometry)
+    if spec.toe_sphere is not None:
+        template = forces[0]
+        for side, sign in (("r", 1.0), ("l", -1.0)):
+            x, y, z = spec.toe_sphere
+            geometry.append(ContactGeometry(f"toe_{side}", "ContactSphere", f"calcn_{side}",
+                                            (x, y, sign * z), (0.0, 0.0, 0.0),
+                                            spec.toe_sphere_radius))
+            forces.append(SmoothSphereHalfSpaceForce(f"contactToe_{side}", f"toe_{side}",
+                                                     template.half_space,
+                                                     dict(template.parameters)))
+    model = replace(model, contact_geometry=tuple(geometry), contact_forces=tuple(forces))
+    _MODELS[key] = model
+    return model
+
+
+def build_running_model(spec: RunningSpec | None = None) -> RunningModel:
+    """The running model of ``spec``: variables, bounds and the criteria's integrands."""
+    spec = spec or RunningSpec()
+    model = running_musculoskeletal_model(spec)
+    states, controls, layout = gait_variables(model, spec.coordinate_bounds(), tendon="rigid")
+    states = list(states)
+    controls = list(controls)
+    for k, variable in enumerate(states):
+        if variable.name == "/jointset/groundPelvis/pelvis_tx/value":  # starts at 0
+            states[k] = replace(variable, initial_lower=0.0, initial_upper=0.0, scale=1.0)
+    for k, variable in enumerate(controls):
+        if variable.name == "/forceset/lumbarAct":
+            bound = spec.lumbar_torque_bound
+            controls[k] = replace(variable, lower=-bound, upper=bound, scale=bound)
+    passive, _ = ligament_torques_function(model, axes=PASSIVE_AXES)
+    integrands = criterion_integrands(layout, spec)
+    return RunningModel(spec, layout, tuple(states), tuple(controls), passive, integrands)
+
+
+def criterion_integrands(layout: GaitLayout, spec: RunningSpec) -> dict[str, casadi.Function]:
+    """Per-time integrands of the three criteria, (x, u, p, t) → scalar:
+
+    ``mincot``: Σ_m Ė_m + standing_rate · m (W; divide its integral by m Δx);
+    ``minact``: Σ a² (divide its integral by 2 t_step = t_stride);
+    ``minstress``: Σ (σ F/F_max)² in MPa² (divide by t_stride).
+    """
+    from staticdyn.model.metabolics import basal_rate
+
+    model = layout.model
+    outputs, (x, u, p, t), _ = node_outputs(layout, metabolics=spec.metabolics)
+    # the node function's rate includes the metabolic model's basal 1.2 W/kg: replaced
+    muscles = outputs["metabolic_rate"] - basal_rate(model.total_mass)
+    gross = muscles + spec.standing_rate * model.total_mass
+    _, _, a = layout.split_states(x)
+    f0 = SX(np.array([mu.max_isometric_force for mu in model.muscles]))
+    stress = spec.specific_tension * 1e-6 * outputs["muscle_force"] / f0  # MPa
+    return {"mincot": casadi.Function("mincot_rate", [x, u, p, t], [gross]),
+            "minact": casadi.Function("minact_rate", [x, u, p, t], [casadi.sumsqr(a)]),
+            "minstress": casadi.Function("minstress_rate", [x, u, p, t],
+                                         [casadi.sumsqr(stress)])}
+
+
+def _trapezoid(time: np.ndarray, values: np.ndarray) -> float:
+    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(time)))
+
+
+def criterion_values(running: RunningModel, time: np.ndarray, states: np.ndarray,
+                     controls: np.ndarray, *, weights: np.ndarray | None = None
+                     ) -> dict[str, float]:
+    """OC1-OC3 (unscaled) and ε_pas of a step given at ``time`` (n,) with ``states`` (n,
+    n_states) and ``controls`` (n, n_controls) in the layout's order.
+
+    The integrals are Σ_k w_k f(t_k): trapezoidal by default, or the given quadrature
+    ``weights`` (n,), e.g. Hermite-Simpson's for a solution's grid (s).
+
+    Returns
+    -------
+    {"mincot": J/(kg m), "minact": 1/s·s (dimensionless), "minstress": MPa²,
+     "passive": N² m² s, "energy": J, "displacement": m}
+    """
+    layout, _spec = running.layout, running.spec
+    model = layout.model
+    time = np.asarray(time, dtype=float)
+    n = layout.n_coordinates
+
+    def integral(values):
+        if weights is None:
+            return _trapezoid(time, values)
+        return float(np.dot(weights, values))
+
+    zeros_p = np.zeros((time.size, 0))
+    rates = {name: evaluate_frames(f, states, controls, zeros_p, time[:, None])[0][:, 0]
+             for name, f in running.integrands.items()}
+    from staticdyn.gait.musculoskeletal import centre_of_mass_function
+
+    com = centre_of_mass_function(model)
+    displacement = float(np.linalg.norm(np.asarray(com(states[-1, :n]) - com(states[0, :n]))))
+    stride_time = 2.0 * (time[-1] - time[0])
+    passive = evaluate_frames(running.passive, states[:, :n], states[:, n:2 * n])[1]
+    energy = integral(rates["mincot"])
+    return {"mincot": energy / (model.total_mass * displacement),
+            "minact": integral(rates["minact"]) / stride_time,
+            "minstress": integral(rates["minstress"]) / stride_time,
+            "passive": integral(np.sum(passive**2, axis=1)),
+            "energy": energy, "displacement": displacement}
+
+
+def _duration_times(factor: float, n_states: int) -> EndpointFunction:
+    x0, xf = SX.sym("x0", n_states), SX.sym("xf", n_states)
+    p, t0, tf = SX.sym("p", 1), SX.sym("t0"), SX.sym("tf")
+    return EndpointFunction("stride_time", casadi.Function(
+        "stride_time", [x0, xf, p, t0, tf], [factor * (tf - t0)]))
+
+
+def running_problem(running: RunningModel, criterion: str, scale: float, guess: Guess,
+                    *, name: str | None = None) -> GaitProblem:
+    """The predictive running step minimising ``criterion`` / ``scale`` + 0.001 ε_pas (+ the
+    spec's two small regularizations), from ``guess``.
+
+    ``scale``: the criterion's value at the common guess (:func:`criterion_values`), so the
+    scaled criterion is 1 there.
+    """
+    if criterion not in CRITERIA:
+        raise ValueError(f"criterion must be one of {CRITERIA}, not {criterion!r}")
+    if not (math.isfinite(scale) and scale > 0):
+        raise ValueError(f"criterion scale must be finite and > 0, not {scale}")
+    spec, layout = running.spec, running.layout
+    model = layout.model
+    states, controls = list(running.states), list(running.controls)
+    parameter, definition, displacement = displacement_parameter(layout)
+    stride_time = _duration_times(2.0, len(states))
+    integrand = running.integrands[criterion]
+    if criterion == "mincot":
+        goal = IntegralGoal("criterion", integrand, 1.0 / (scale * model.total_mass),
+                            displacement)
+    else:
+        goal = IntegralGoal("criterion", integrand, 1.0 / scale, stride_time)
+    x, u, p, t = _symbols(layout)
+    q, qd, _ = layout.split_states(x)
+    excitation, actuator, qdd = layout.split_controls(u)
+    passive_goal = IntegralGoal("passive", casadi.Function(
+        "passive_penalty", [x, u, p, t], [casadi.sumsqr(running.passive(q, qd)[1])]),
+        spec.passive_weight)
+    goals = [goal, passive_goal]
+    if spec.excitation_regularization:
+        goals.append(IntegralGoal("excitations", casadi.Function(
+            "excitation_effort", [x, u, p, t], [casadi.sumsqr(excitation)]),
+            spec.excitation_regularization, stride_time))
+    if not spec.lock_lumbar and spec.lumbar_effort:
+        goals.append(IntegralGoal("lumbar", casadi.Function(
+            "lumbar_effort", [x, u, p, t], [casadi.sumsqr(actuator)]), spec.lumbar_effort,
+            stride_time))
+    if spec.acceleration_regularization:
+        goals.append(IntegralGoal("accelerations", casadi.Function(
+            "accelerations", [x, u, p, t], [casadi.sumsqr(qdd)]),
+            spec.acceleration_regularization))
+    pelvis_tx = "/jointset/groundPelvis/pelvis_tx/value"
+    symmetry = half_cycle_symmetry(
+        layout, states, controls,
+        control_names=[c for c in layout.control_names
+                       if c not in _derivative_controls(layout)],
+        free_states=[pelvis_tx, LUMBAR] if spec.lock_lumbar else [pelvis_tx])
+    guess = _with_parameters(guess, {"displacement": spec.speed * (guess.time[-1]
+                                                                   - guess.time[0])})
+    problem = OptimalControlProblem(
+        name=name or f"running-{criterion}", states=states, controls=controls,
+        parameters=[parameter], dynamics=gait_dynamics(layout),
+        path_constraints=(skeletal_residual(layout, ligaments=running.passive),),
+        goals=tuple(goals),
+        endpoint_constraints=(symmetry, average_speed_constraint(layout, spec.speed),
+                              definition),
+        initial_time=0.0, final_time=spec.step_time_bounds, guess=guess,
+        derivative_controls=_derivative_controls(layout))
+    description = (f"Miller et al. 2012 running step, {criterion} criterion, "
+                   f"{spec.speed} m/s, step time in [{spec.step_time_bounds[0]:.3f}, "
+                   f"{spec.step_time_bounds[1]:.3f}] s, {spec.model}")
+    return GaitProblem(problem.name, problem, layout, description, dict(spec.ipopt),
+                       mesh_intervals=spec.mesh_intervals, passive_torques=running.passive)
+
+
+# ----------------------------------------------------------------------------------------------
+# the synthetic running guess
+# ----------------------------------------------------------------------------------------------
+def _bump(phase: np.ndarray, centre: float, width: float) -> np.ndarray:
+    """A periodic Gaussian bump of the stride phase (period 1)."""
+    d = (phase - centre + 0.5) % 1.0 - 0.5
+    return np.exp(-0.5 * (d / width) ** 2)
+
+
+def right_leg_pattern(phase: np.ndarray) -> dict[str, np.ndarray]:
+    """Hand-set running angles (deg) of the right leg over the stride phase (0 = right heel
+    strike), the shapes of typical running kinematics at 3-4 m/s: ``thigh`` the thigh's angle
+    to the vertical in the sagittal plane (+ forward: 27° at strike, −22° at toe-off, 40° in
+    late swing), ``knee_angle`` (OpenSim's, flexion −: 20° flexed at strike, 40° in
+    mid-stance, 100° in swing), ``ankle_angle`` (dorsiflexion +: 5° at strike, 18° in
+    mid-stance, −20° at toe-off), built from smooth periodic bumps. Only a starting point for
+    the optimizer."""
+    thigh = 9.0 + 31.0 * np.cos(2 * np.pi * (phase - 0.85))
+    knee = -18.0 - 22.0 * _bump(phase, 0.15, 0.07) - 82.0 * _bump(phase, 0.62, 0.12)
+    ankle = 3.0 + 15.0 * _bump(phase, 0.16, 0.07) - 25.0 * _bump(phase, 0.38, 0.07)
+    return {"thigh": thigh, "knee_angle": knee, "ankle_angle": ankle}
+
+
+def _lowest_sphere(model, q: np.ndarray, side: str) -> np.ndarray:
+    """Height of the lowest point of the ``side`` foot's contact spheres (m) along q."""
+    kinematics = forward_kinematics_function(model)
+    origins, rotations = evaluate_frames(kinematics, q)[:2]
+    names = model.body_names
+    lowest = np.full(q.shape[0], np.inf)
+    for geometry in model.contact_geometry:
+        if geometry.radius is None or not geometry.frame.endswith(side):
+            continue
+        b = names.index(geometry.frame)
+        origin = origins[:, 3 * b:3 * b + 3]
+        rotation = rotations[:, 9 * b:9 * b + 9].reshape(-1, 3, 3)
+        centre = origin + rotation @ np.asarray(geometry.location)
+        lowest = np.minimum(lowest, centre[:, 1] - geometry.radius)
+    return lowest
+
+
+def synthetic_guess(running: RunningModel, n_times: int = 101, *,
+                    stance_fraction: float = 0.34, flight_height: float = 0.02,
+                    pelvis_tilt: float = -15.0, indentation: float = 0.01,
+                    activation: float = 0.1) -> Guess:
+    """A running step built by hand (no optimization): :func:`right_leg_pattern` for the
+    right leg (hip flexion = thigh angle − pelvis tilt), the same half a stride later for the
+    left, pelvis tilt constant, the pelvis moving forward at the spec's speed, its height set
+    so that the right foot's lowest contact sphere sinks ``indentation`` into the floor
+    during the right stance (``stance_fraction`` of the stride) and, in flight, a straight
+    line to the left foot's strike plus an arc of ``flight_height``; speeds and
+    accelerations by differentiating the periodic pattern; activations and excitations
+    ``activation``."""
+    spec, layout = running.spec, running.layout
+    model = layout.model
+    n, m = model.n_coordinates, model.n_muscles
+    step = spec.step_time
+    time = np.linspace(0.0, step, n_times)
+    dense = np.linspace(-step, 2 * step, 3 * (n_times - 1) + 1)  # periodic, for derivatives
+
+    def angles(t):
+        phase_r = (t / (2 * step)) % 1.0
+        phase_l = (phase_r + 0.5) % 1.0
+        q = np.zeros((t.size, n))
+        for side, phase in (("_r", phase_r), ("_l", phase_l)):
+            pattern = right_leg_pattern(phase)
+            q[:, model.coordinate_index(f"hip_flexion{side}")] = np.deg2rad(
+                pattern["thigh"] - pelvis_tilt)
+            for joint in ("knee_angle", "ankle_angle"):
+                q[:, model.coordinate_index(f"{joint}{side}")] = np.deg2rad(pattern[joint])
+        q[:, model.coordinate_index("pelvis_tilt")] = np.deg2rad(pelvis_tilt)
+        q[:, model.coordinate_index("lumbar")] = np.deg2rad(spec.lumbar_angle)
+        q[:, model.coordinate_index("pelvis_tx")] = spec.speed * t
+        return q
+
+    # pelvis height over one step from the right foot's stance, then periodic
+    one = angles(time)
+    height = -_lowest_sphere(model, one, "_r") - indentation
+    take_off = 2 * stance_fraction * step
+    flying = time > take_off
+    arc = np.sin(np.pi * np.clip((time - take_off) / (step - take_off), 0.0, 1.0))
+    k = int(np.searchsorted(time, take_off))
+    line = height[k] + (height[0] - height[k]) * np.clip((time - take_off)
+                                                          / (step - take_off), 0.0, 1.0)
+    height = np.where(flying, line + flight_height * arc, height)
+    q_dense = angles(dense)
+    ty = model.coordinate_index("pelvis_ty")
+    q_dense[:, ty] = np.interp(dense % step, time, height)
+    kernel = np.ones(9) / 9  # smooth the kinks at toe-off and strike
+    q_dense[:, ty] = np.convolve(np.pad(q_dense[:, ty], 4, mode="edge"), kernel, "valid")
+    qd_dense = np.gradient(q_dense, dense, axis=0)
+    qdd_dense = np.gradient(qd_dense, dense, axis=0)
+    inside = slice(n_times - 1, 2 * (n_times - 1) + 1)
+    q, qd, qdd = q_dense[inside], qd_dense[inside], qdd_dense[inside]
+    lumbar = model.coordinate_index("lumbar")
+    qd[:, lumbar] = 0.0
+    qdd[:, lumbar] = 0.0
+    states = np.hstack([q, qd, np.full((n_times, m), activation)])
+    controls = np.hstack([np.full((n_times, m), activation),
+                          np.zeros((n_times, len(model.actuators))), qdd])
+    return Guess(time, states, controls, state_names=layout.state_names[:states.shape[1]],
+                 control_names=layout.control_names[:controls.shape[1]])
+
+
+def is_mirror(name: str) -> bool:
+    """Whether ``name`` has a left/right mirror (a bilateral variable)."""
+    return mirror_name(name) is not None

@@ -1,0 +1,138 @@
+"""Running optimality criteria as data: the seed's numbers and every choice where it is silent.
+
+Seed: Miller, Umberger, Hamill & Caldwell (2012) Proc R Soc B 279:1498 ("Evaluation of the
+minimum energy hypothesis and other potential optimality criteria for human running",
+``miller_2012_running_optimality.txt``; reading note ``scenarios/running_criteria.md``).
+docs/scenarios/running.md lists each gap and the choice made; nothing else in
+:mod:`staticdyn.scenarios.running` holds a modelling number.
+
+Units: kg, m, rad, N, s, W.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["CRITERIA", "RunningSpec", "SEED_TABLE", "running_bounds_degrees"]
+
+#: The seed's three optimality criteria (§2c), by CLI name.
+CRITERIA = ("mincot", "minact", "minstress")
+
+#: The seed's results (§3, reading note's table): human mean ± SD and the three predictions.
+#: None where the seed gives no number for that column.
+SEED_TABLE: dict[str, dict[str, Any]] = {
+    "cost_of_transport_j_per_kg_m": {"human": (4.24, 0.90), "mincot": 3.6, "minact": 4.4,
+                                     "minstress": 4.7},
+    "speed_m_per_s": {"human": (3.80, 0.50), "mincot": (3.64, 3.67), "minact": (3.64, 3.67),
+                      "minstress": (3.64, 3.67)},
+    "stride_length_m": {"human": (2.61, 0.27), "mincot": None, "minact": None,
+                        "minstress": None},  # "all within 1 SD"
+    "stride_frequency_hz": {"human": (1.45, 0.08), "mincot": None, "minact": None,
+                            "minstress": None},  # "all within 1 SD"
+    "stance_fraction": {"human": (0.38, 0.05), "mincot": 0.31, "minact": 0.31,
+                        "minstress": 0.31},  # "predictive stance 31 % of stride"
+    "peak_vasti_activation": {"human": None, "mincot": 0.49, "minact": 0.62,
+                              "minstress": 0.24},
+}
+
+
+def running_bounds_degrees() -> dict[str, tuple[float, float]]:
+    """Coordinate bounds of the running problem, degrees (m for the pelvis translations).
+
+    Moco's walking bounds (``staticdyn.gait.problems.MOCO_BOUNDS_DEGREES``) cut running's
+    swing knee flexion (≈ 110°), toe-off plantarflexion (≈ 25°) and hip extension; these are
+    the model's coordinate ranges where running needs them, the walking bounds elsewhere
+    widened by 10-20°.
+    """
+    return {"pelvis_tilt": (-35.0, 5.0),
+            "hip_flexion_l": (-40.0, 80.0), "hip_flexion_r": (-40.0, 80.0),
+            "knee_angle_l": (-120.0, 0.0), "knee_angle_r": (-120.0, 0.0),
+            "ankle_angle_l": (-40.0, 30.0), "ankle_angle_r": (-40.0, 30.0)}
+
+
+@dataclass(frozen=True)
+class RunningSpec:
+    """The running study (seed §2b-c) on the planar ``moco_2d_gait`` model, as data.
+
+    Attributes
+    ----------
+    model : the built-in model: Moco's 2-D gait model (the gait10dof18musc skeleton, its
+        nine muscles per leg as DeGrooteFregly2016 muscles, two contact spheres per foot).
+    speed : mean forward speed imposed on every criterion, m/s (seed: 3.64-3.67 emerged).
+    step_time, step_time_sd : the step (half stride) duration's free range is
+        ``step_time ± step_time_sd`` s: half of 1/(1.45 ± 0.08 Hz) (seed §3).
+    standing_rate : W/kg added to the muscles' metabolic rate (seed §2b: standing and arm
+        swing, 1.93 W/kg), replacing the metabolic model's own basal rate.
+    metabolics : the muscle energy model (Umberger et al. 2003, seed ref. 20), tanh-smoothed
+        with ``metabolic_smoothing``.
+    specific_tension : σ of PCSA = F_max/σ in OC3 (Pa; the reading note's 0.25 MPa).
+    passive_weight : the seed's 0.001 on ε_pas (the passive joint moments' penalty).
+    contact_stiffness_factor : the model's contact-sphere stiffness is multiplied by this:
+        Moco's walking spheres (3.07e6 N/m²) sink 6 cm at the 7 BW the first running solves
+        reached, a ground spring storing the stride's energy for free (a pogo-stick gait with
+        21 % stance); ×10 sinks 1.3 cm.
+    toe_sphere : a third sphere per foot on ``calcn`` at this location (m, the right foot's;
+        the left's z mirrored) beside the heel and MTP ("front") ones, the seed's toe element
+        (the model's toes are welded to calcn); None: two spheres.
+    toe_sphere_radius : m.
+    lumbar_angle : the lumbar joint is locked here (the seed's trunk is one segment with the
+        pelvis), deg; the walking reference's mean.
+    lock_lumbar : lock the lumbar joint at ``lumbar_angle`` (else Moco's walking bounds, 0-20°,
+        and its actuator's torque penalised by ``lumbar_effort`` ∫ T² dt / t_stride).
+    lumbar_torque_bound : bound on the lumbar actuator (that holds the lock), N m.
+    acceleration_regularization : weight of ∫ Σ q̈² dt (as ap2001-2d: damps oscillating
+        iterates), the same for every criterion.
+    excitation_regularization : weight of ∫ Σ (u − a)² dt / t_f, the same for every criterion
+        (keeps excitations from chattering where the criterion does not see them).
+    mesh_intervals, guess_mesh_intervals : Hermite-Simpson intervals of the criteria's solves
+        and of the common guess's.
+    guess_criterion : the criterion whose coarse solve from the synthetic running guess is the
+        common guess of all three.
+    tolerance : IPOPT ``tol`` and ``constr_viol_tol``.
+    max_iterations : per solve.
+    ipopt : IPOPT settings of every solve.
+    """
+
+    model: str = "moco_2d_gait"
+    speed: float = 3.65
+    step_time: float = 0.345
+    step_time_sd: float = 0.019
+    standing_rate: float = 1.93
+    metabolics: str = "umberger2003"
+    metabolic_smoothing: float = 10.0
+    specific_tension: float = 0.25e6
+    passive_weight: float = 0.001
+    contact_stiffness_factor: float = 10.0
+    toe_sphere: tuple[float, float, float] | None = (0.235, -0.0157, 0.0)
+    toe_sphere_radius: float = 0.015
+    lumbar_angle: float = 10.0
+    lock_lumbar: bool = False
+    lumbar_effort: float = 1e-3
+    lumbar_torque_bound: float = 400.0
+    acceleration_regularization: float = 1e-5
+    excitation_regularization: float = 1e-3
+    mesh_intervals: int = 50
+    guess_mesh_intervals: int = 15
+    guess_criterion: str = "minact"
+    tolerance: float = 1e-4
+    max_iterations: int = 3000
+    ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_strategy": "adaptive"})
+    bounds_degrees: dict[str, tuple[float, float]] = field(
+        default_factory=running_bounds_degrees)
+
+    @property
+    def step_time_bounds(self) -> tuple[float, float]:
+        """(lower, upper) of the free step duration, s."""
+        return self.step_time - self.step_time_sd, self.step_time + self.step_time_sd
+
+    def coordinate_bounds(self) -> dict[str, tuple[float, float]]:
+        """rad (m for translations), for :func:`staticdyn.gait.elements.gait_variables`."""
+        bounds = {k: (math.radians(a), math.radians(b))
+                  for k, (a, b) in self.bounds_degrees.items()}
+        bounds["pelvis_tx"] = (0.0, 3.0)
+        bounds["pelvis_ty"] = (0.7, 1.3)
+        lumbar = math.radians(self.lumbar_angle)
+        bounds["lumbar"] = (lumbar, lumbar) if self.lock_lumbar else (0.0, math.radians(20.0))
+        return bounds

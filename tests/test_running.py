@@ -1,0 +1,186 @@
+"""The running-criteria scenario (issue 14, seed ``miller_2012_running_optimality.txt``): the
+three criteria against hand computation on a given state, the spec's choices, the model's
+relation to gait10dof18musc, and a reduced solve (whole file well under 90 s)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from staticdyn.gait.musculoskeletal import centre_of_mass_function, node_function
+from staticdyn.model.builtin import load_model
+from staticdyn.model.metabolics import MUSCLE_DENSITY, SPECIFIC_TENSION
+from staticdyn.model.multibody import evaluate_frames
+from staticdyn.model.muscles import muscle_model, parameters_from_opensim
+from staticdyn.scenarios.running.problem import (
+    build_running_model,
+    criterion_values,
+    synthetic_guess,
+)
+from staticdyn.scenarios.running.spec import CRITERIA, SEED_TABLE, RunningSpec
+
+
+@pytest.fixture(scope="module")
+def running():
+    return build_running_model(RunningSpec())
+
+
+@pytest.fixture(scope="module")
+def given(running):
+    """A given state held for 0.3 s (every frame the same pose, zero speeds, constant
+    activations = excitations), the pelvis displaced by 1.1 m between the first and last
+    frames: integrals of constants, by hand."""
+    model, layout = running.model, running.layout
+    n, m = model.n_coordinates, model.n_muscles
+    rng = np.random.default_rng(14)
+    q = np.zeros(n)
+    q[model.coordinate_index("pelvis_ty")] = 0.95
+    q[model.coordinate_index("pelvis_tilt")] = math.radians(-12)
+    for side in ("_r", "_l"):
+        q[model.coordinate_index(f"hip_flexion{side}")] = math.radians(20)
+        q[model.coordinate_index(f"knee_angle{side}")] = math.radians(-30)
+        q[model.coordinate_index(f"ankle_angle{side}")] = math.radians(5)
+    a = rng.uniform(0.05, 0.6, m)
+    time = np.linspace(0.0, 0.3, 7)
+    states = np.tile(np.concatenate([q, np.zeros(n), a]), (time.size, 1))
+    states[:, model.coordinate_index("pelvis_tx")] = np.linspace(0.0, 1.1, time.size)
+    controls = np.zeros((time.size, len(layout.control_names)))
+    controls[:, :m] = a
+    return time, states, controls, q, a
+
+
+def test_minact_is_the_stride_mean_of_the_summed_squared_activations(running, given):
+    time, states, controls, _, a = given
+    values = criterion_values(running, time, states, controls)
+    # (1/t_stride) ∫_stride Σ_R a² = (1/(2 T)) ∫_step Σ_R+L a² = Σ a² T / (2 T)
+    assert values["minact"] == pytest.approx(np.sum(a**2) / 2, rel=1e-12)
+
+
+def test_minstress_is_the_stride_mean_of_squared_stress_over_pcsa(running, given):
+    time, states, controls, q, a = given
+    model = running.model
+    # F by hand from the DeGroote-Fregly muscle at the pose's path lengths, zero speed
+    node, _ = node_function(model, metabolics=None)
+    lengths = np.asarray(node(q, np.zeros_like(q), np.zeros_like(q), a, a, [0.0],
+                              np.zeros(0), np.zeros(0))[6]).ravel()
+    force = []
+    for i, muscle in enumerate(model.muscles):
+        parameters = parameters_from_opensim(muscle.kind, muscle.parameters)
+        force.append(float(muscle_model(parameters).muscle_tendon_force(
+            parameters, a[i], lengths[i], 0.0)))
+    pcsa = np.array([mu.max_isometric_force for mu in model.muscles]) / 0.25e6  # m²
+    stress_mpa = np.array(force) / pcsa / 1e6
+    values = criterion_values(running, time, states, controls)
+    assert values["minstress"] == pytest.approx(np.sum(stress_mpa**2) / 2, rel=1e-9)
+
+
+def test_mincot_is_gross_energy_over_mass_and_displacement(running, given):
+    """Isometric (zero speeds): Umberger 2003's heat is its activation-maintenance rate,
+    S A^0.6 h_AM (0.4 + 0.6 f_L on the descending limb), A = a (u = a), h_AM = 1.28·50 + 25
+    W/kg at 50 % fast twitch, no work; + 1.93 W/kg for the whole body."""
+    time, states, controls, q, a = given
+    model = running.model
+    node, _ = node_function(model, metabolics=None)
+    outputs = node(q, np.zeros_like(q), np.zeros_like(q), a, a, [0.0], np.zeros(0),
+                   np.zeros(0))
+    fiber = np.asarray(outputs[7]).ravel()
+    rate = 0.0
+    for i, muscle in enumerate(model.muscles):
+        parameters = parameters_from_opensim(muscle.kind, muscle.parameters)
+        f_l = float(muscle_model(parameters).active_force_length_multiplier(parameters,
+                                                                            fiber[i]))
+        descending = 0.5 + 0.5 * math.tanh(10.0 * (fiber[i] - 1.0))  # the smoothed switch
+        factor = 1.0 + descending * (0.4 + 0.6 * f_l - 1.0)
+        mass = muscle.max_isometric_force / SPECIFIC_TENSION * MUSCLE_DENSITY \
+            * muscle.optimal_fiber_length
+        heat = 1.5 * a[i] ** 0.6 * (1.28 * 50 + 25) * factor  # W/kg, well above 1 W/kg
+        rate += heat * mass
+    rate += 1.93 * model.total_mass
+    com = centre_of_mass_function(model)
+    n = model.n_coordinates
+    displacement = float(np.linalg.norm(np.asarray(com(states[-1, :n]) - com(states[0, :n]))))
+    assert displacement == pytest.approx(1.1, rel=1e-12)
+    values = criterion_values(running, time, states, controls)
+    assert values["energy"] == pytest.approx(rate * 0.3, rel=1e-6)
+    assert values["mincot"] == pytest.approx(rate * 0.3 / (model.total_mass * 1.1), rel=1e-6)
+
+
+def test_passive_penalty_vanishes_inside_the_joint_ranges(running, given):
+    time, states, controls, _, _ = given
+    assert criterion_values(running, time, states, controls)["passive"] < 1e-3
+
+
+def test_spec_holds_the_seeds_numbers():
+    spec = RunningSpec()
+    assert spec.speed == 3.65 and spec.standing_rate == 1.93
+    assert spec.step_time_bounds == pytest.approx((0.326, 0.364))
+    assert 0.5 / spec.step_time == pytest.approx(1.45, abs=0.01)  # half a 1.45 Hz stride
+    assert spec.passive_weight == 0.001 and spec.metabolics == "umberger2003"
+    assert SEED_TABLE["cost_of_transport_j_per_kg_m"]["human"] == (4.24, 0.90)
+    assert set(CRITERIA) == {"mincot", "minact", "minstress"}
+
+
+def test_the_model_is_gait10dof18musc_with_degroote_muscles_and_three_spheres(running):
+    """moco_2d_gait is Moco's conversion of gait10dof18musc: the same 18 muscles (names,
+    forces, pennation) as DeGrooteFregly2016 muscles; the scenario adds a toe sphere per
+    foot to the heel and MTP ones."""
+    converted, original = running.model, load_model("gait10dof18musc")
+    assert sorted(converted.muscle_names) == sorted(original.muscle_names)
+    for muscle in original.muscles:
+        other = converted.muscle(muscle.name)
+        assert muscle.kind == "Millard2012EquilibriumMuscle"
+        assert other.kind == "DeGrooteFregly2016Muscle"
+        assert other.max_isometric_force == pytest.approx(muscle.max_isometric_force)
+        assert other.pennation_angle_at_optimal == pytest.approx(
+            muscle.pennation_angle_at_optimal)
+    spheres = [g.name for g in converted.contact_geometry if g.radius is not None]
+    assert sorted(spheres) == ["front_l", "front_r", "heel_l", "heel_r", "toe_l", "toe_r"]
+    base = load_model("moco_2d_gait").contact_forces[0].parameters["stiffness"]
+    assert converted.contact_forces[0].parameters["stiffness"] == pytest.approx(
+        base * RunningSpec().contact_stiffness_factor)
+
+
+def test_synthetic_guess_runs_with_a_flight_phase(running):
+    guess = synthetic_guess(running)
+    model = running.model
+    tx = guess.states[:, model.coordinate_index("pelvis_tx")]
+    assert (tx[-1] - tx[0]) / guess.time[-1] == pytest.approx(3.65)
+    node, layout = node_function(model, metabolics=None)
+    x, u = guess.states, guess.controls
+    args = [np.asarray(v, float).T for v in running.layout.node_arguments(x.T, u.T)]
+    contact = evaluate_frames(node, *args)[3]
+    vertical = contact[:, 1::3].sum(axis=1)
+    assert np.any(vertical < 1.0)  # some frames with both feet off the floor
+
+
+def test_reduced_minact_solve_converges_and_runs(running):
+    """MinAct on 15 intervals from the synthetic guess (the common guess itself): it
+    converges, keeps the imposed speed and has a flight phase."""
+    from staticdyn.scenarios.running.metrics import running_metrics
+    from staticdyn.scenarios.running.problem import running_problem
+    from staticdyn.scenarios.running.solve import _scales
+
+    guess = synthetic_guess(running)
+    scale = _scales(running, guess)["minact"]
+    gait = running_problem(running, "minact", scale, guess)
+    solution = gait.solve(15, max_iterations=500, progress=False)
+    assert solution.success, solution.message
+    assert solution.max_constraint_violation <= 1e-4
+    metrics = running_metrics(running, solution)
+    assert metrics["speed_m_per_s"] == pytest.approx(3.65, rel=1e-6)
+    assert 0.326 - 1e-6 <= metrics["step_time_s"] <= 0.364 + 1e-6
+    assert metrics["flight_fraction"] > 0.05
+    assert metrics["cost_of_transport_j_per_kg_m"] > 1.93 / 3.65  # at least the standing rate
+    # the objective's criterion term is the criterion recomputed with the solver's quadrature
+    assert solution.objective_terms["criterion"] == pytest.approx(
+        metrics["criteria_values"]["minact"] / scale, rel=1e-6)
+
+
+def test_cli_lists_the_scenario():
+    from staticdyn.cli import build_parser
+
+    parser = build_parser()
+    args = parser.parse_args(["scenario", "running", "--criterion", "minact", "--out", "x"])
+    assert args.criterion == "minact"
