@@ -43,9 +43,15 @@ from staticdyn.gait.elements import (
     half_cycle_symmetry,
     node_outputs,
     skeletal_residual,
+    tendon_equilibrium,
 )
 from staticdyn.gait.mirror import mirror_name
-from staticdyn.gait.problems import GaitProblem, _derivative_controls, _with_parameters
+from staticdyn.gait.problems import (
+    GaitProblem,
+    _derivative_controls,
+    _with_parameters,
+    with_tendon_force_guess,
+)
 from staticdyn.model.builtin import load_model
 from staticdyn.model.multibody import evaluate_frames, forward_kinematics_function
 from staticdyn.model.passive import ligament_torques_function
@@ -121,7 +127,7 @@ def build_running_model(spec: RunningSpec | None = None) -> RunningModel:
     """The running model of ``spec``: variables, bounds and the criteria's integrands."""
     spec = spec or RunningSpec()
     model = running_musculoskeletal_model(spec)
-    states, controls, layout = gait_variables(model, spec.coordinate_bounds(), tendon="rigid")
+    states, controls, layout = gait_variables(model, spec.coordinate_bounds(), tendon=spec.tendon)
     states = list(states)
     controls = list(controls)
     for k, variable in enumerate(states):
@@ -259,12 +265,14 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         control_names=[c for c in layout.control_names
                        if c not in _derivative_controls(layout)],
         free_states=[pelvis_tx, LUMBAR] if spec.lock_lumbar else [pelvis_tx])
+    guess = with_tendon_force_guess(layout, guess)
     guess = _with_parameters(guess, {"displacement": spec.speed * (guess.time[-1]
                                                                    - guess.time[0])})
     problem = OptimalControlProblem(
         name=name or f"running-{criterion}", states=states, controls=controls,
         parameters=[parameter], dynamics=gait_dynamics(layout),
-        path_constraints=(skeletal_residual(layout, ligaments=running.passive),),
+        path_constraints=(skeletal_residual(layout, ligaments=running.passive),
+                          *((tendon_equilibrium(layout),) if layout.compliant_tendons else ())),
         goals=tuple(goals),
         endpoint_constraints=(symmetry, average_speed_constraint(layout, spec.speed),
                               definition),
@@ -273,7 +281,8 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
     description = (f"Miller et al. 2012 running step, {criterion} criterion, "
                    f"{spec.speed} m/s, step time in [{spec.step_time_bounds[0]:.3f}, "
                    f"{spec.step_time_bounds[1]:.3f}] s, {spec.model}")
-    return GaitProblem(problem.name, problem, layout, description, dict(spec.ipopt),
+    ipopt = {**spec.ipopt, **spec.criterion_ipopt.get(criterion, {})}
+    return GaitProblem(problem.name, problem, layout, description, ipopt,
                        mesh_intervals=spec.mesh_intervals, passive_torques=running.passive)
 
 

@@ -69,6 +69,8 @@ class RunningSpec:
         with ``metabolic_smoothing``.
     specific_tension : σ of PCSA = F_max/σ in OC3 (Pa; the reading note's 0.25 MPa).
     passive_weight : the seed's 0.001 on ε_pas (the passive joint moments' penalty).
+    tendon : ``"rigid"`` (as Moco's 2-D examples run the model) or ``"compliant"`` (De Groote
+        2016's implicit tendon dynamics, as ap2001-2d).
     contact_stiffness_factor : the model's contact-sphere stiffness is multiplied by this:
         Moco's walking spheres (3.07e6 N/m²) sink 6 cm at the 7 BW the first running solves
         reached, a ground spring storing the stride's energy for free (a pogo-stick gait with
@@ -93,6 +95,11 @@ class RunningSpec:
     tolerance : IPOPT ``tol`` and ``constr_viol_tol``.
     max_iterations : per solve.
     ipopt : IPOPT settings of every solve.
+    criterion_ipopt : per criterion, IPOPT settings over ``ipopt``. MinCoT with IPOPT's
+        L-BFGS Hessian and a small initial barrier parameter (a warm start): with the exact
+        Hessian of the smoothed Umberger terms (strongly indefinite, as moco-2d-metabolics'
+        Bhargava terms) IPOPT diverged from the common guess (infeasibility 30-370 after
+        100-150 iterations, measured); with L-BFGS it converges in 261 iterations.
     """
 
     model: str = "moco_2d_gait"
@@ -104,6 +111,7 @@ class RunningSpec:
     metabolic_smoothing: float = 10.0
     specific_tension: float = 0.25e6
     passive_weight: float = 0.001
+    tendon: str = "rigid"
     contact_stiffness_factor: float = 10.0
     toe_sphere: tuple[float, float, float] | None = (0.235, -0.0157, 0.0)
     toe_sphere_radius: float = 0.015
@@ -119,6 +127,9 @@ class RunningSpec:
     tolerance: float = 1e-4
     max_iterations: int = 3000
     ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_strategy": "adaptive"})
+    criterion_ipopt: dict[str, dict[str, Any]] = field(default_factory=lambda: {
+        "mincot": {"hessian_approximation": "limited-memory",
+                   "limited_memory_aug_solver": "extended", "mu_init": 1e-4}})
     bounds_degrees: dict[str, tuple[float, float]] = field(
         default_factory=running_bounds_degrees)
 
