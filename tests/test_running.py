@@ -184,3 +184,27 @@ def test_cli_lists_the_scenario():
     parser = build_parser()
     args = parser.parse_args(["scenario", "running", "--criterion", "minact", "--out", "x"])
     assert args.criterion == "minact"
+
+
+def test_report_text_from_a_summary():
+    from staticdyn.scenarios.running.report import findings, own_criterion_lowest, seed_table_rows
+
+    def entry(cot, act, stress, vasti):
+        return {"cost_of_transport_j_per_kg_m": cot, "peak_vasti_activation": vasti,
+                "status": "Solve_Succeeded", "max_constraint_violation": 1e-8,
+                "criteria_values": {"mincot": cot, "minact": act, "minstress": stress},
+                "speed_m_per_s": 3.65, "stride_length_m": 2.4, "stride_frequency_hz": 1.5,
+                "stance_fraction": 0.3}
+
+    criteria = {"mincot": entry(4.0, 0.9, 0.03, 0.1), "minact": entry(4.5, 0.6, 0.02, 0.2),
+                "minstress": entry(5.5, 0.7, 0.01, 0.05)}
+    assert own_criterion_lowest(criteria) == {"mincot": True, "minact": True,
+                                              "minstress": True}
+    lines = findings({"criteria": criteria})
+    assert lines[0].startswith("CoT order: MinCoT 4.00 < MinAct 4.50 < MinStress 5.50")
+    assert "MinStress CoT 5.50: +1.4 SD from the human mean (outside 1 SD)" in lines
+    assert lines[-1] == "all criteria converged from the same guess (violation ≤ 1e-4)"
+    rows = {row[0]: row for row in seed_table_rows({"criteria": criteria})}
+    assert rows["cost_of_transport_j_per_kg_m"][1:] == ["4.24 ± 0.90", "3.60 / 4.00",
+                                                        "4.40 / 4.50", "4.70 / 5.50"]
+    assert rows["speed_m_per_s"][2] == "3.64–3.67 / 3.65"

@@ -7,7 +7,7 @@ initial one mirrored, pelvis_tx excepted), which replaces the seed's periodicity
 ε_θ and ε_ω; the mean speed is an endpoint constraint, the step time free within the seed's
 ± 1 SD. Built from the planar gait layer (:mod:`staticdyn.gait.elements`): implicit skeletal
 dynamics with the Anderson 1999 passive joint moments in the residual, De Groote activation
-dynamics, rigid tendons.
+dynamics, rigid tendons by default (compliant as an option).
 
 The criteria (seed §2c), per stride of the right leg's nine muscles, which under the step's
 symmetry is per step over both legs' eighteen (∫_stride Σ_R = ∫_step Σ_R+L):
@@ -45,7 +45,6 @@ from staticdyn.gait.elements import (
     skeletal_residual,
     tendon_equilibrium,
 )
-from staticdyn.gait.mirror import mirror_name
 from staticdyn.gait.problems import (
     GaitProblem,
     _derivative_controls,
@@ -180,8 +179,8 @@ def criterion_values(running: RunningModel, time: np.ndarray, states: np.ndarray
 
     Returns
     -------
-    {"mincot": J/(kg m), "minact": 1/s·s (dimensionless), "minstress": MPa²,
-     "passive": N² m² s, "energy": J, "displacement": m}
+    {"mincot": J/(kg m), "minact": (dimensionless, a² averaged over the stride),
+     "minstress": MPa², "passive": N² m² s, "energy": J, "displacement": m}
     """
     layout, _spec = running.layout, running.spec
     model = layout.model
@@ -387,8 +386,3 @@ def synthetic_guess(running: RunningModel, n_times: int = 101, *,
                           np.zeros((n_times, len(model.actuators))), qdd])
     return Guess(time, states, controls, state_names=layout.state_names[:states.shape[1]],
                  control_names=layout.control_names[:controls.shape[1]])
-
-
-def is_mirror(name: str) -> bool:
-    """Whether ``name`` has a left/right mirror (a bilateral variable)."""
-    return mirror_name(name) is not None

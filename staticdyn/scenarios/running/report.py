@@ -182,9 +182,7 @@ def _stride_rms(muscles: dict[str, dict], muscle: str, key: str = "rms_force_dif
 def _fmt(value: Any, digits: int = 2) -> str:
     if value is None:
         return "—"
-    if isinstance(value, tuple):
-        if len(value) == 2 and value[1] < value[0]:  # mean ± SD
-            return f"{value[0]:.{digits}f} ± {value[1]:.{digits}f}"
+    if isinstance(value, tuple):  # (mean, SD)
         return f"{value[0]:.{digits}f} ± {value[1]:.{digits}f}"
     return f"{value:.{digits}f}"
 
@@ -240,6 +238,18 @@ def _index_html(summary: dict[str, Any], figures: Sequence[str]) -> str:
             f"<p>{html.escape(EMG_NOTE)}</p>{images}</section></body></html>\n")
 
 
+def _spheres_per_foot(running: RunningModel) -> int:
+    return sum(1 for g in running.model.contact_geometry
+               if g.radius is not None and g.frame.endswith("_r"))
+
+
+def own_criterion_lowest(criteria: dict[str, dict]) -> dict[str, bool]:
+    """Per criterion solved: whether its solution has the lowest value of its own criterion
+    among the solutions (a check that each solve reached its own optimum region)."""
+    return {c: all(v["criteria_values"][c] <= w["criteria_values"][c] + 1e-12
+                   for w in criteria.values()) for c, v in criteria.items()}
+
+
 def findings(summary: dict[str, Any]) -> list[str]:
     """The acceptance items in words, from the numbers."""
     criteria = summary["criteria"]
@@ -255,6 +265,10 @@ def findings(summary: dict[str, Any]) -> list[str]:
         inside = abs(value - mean) <= sd
         lines.append(f"{LABELS[c]} CoT {value:.2f}: {(value - mean) / sd:+.1f} SD from the "
                      f"human mean ({'within' if inside else 'outside'} 1 SD)")
+    if len(criteria) > 1:
+        lowest = own_criterion_lowest(criteria)
+        lines.append("each solution has the lowest value of its own criterion: " + ", ".join(
+            f"{LABELS[c]} {'yes' if ok else 'NO'}" for c, ok in lowest.items()))
     vasti = {c: v["peak_vasti_activation"] for c, v in criteria.items()}
     lines.append("peak stance vasti activation: " + ", ".join(
         f"{LABELS[c]} {100 * v:.0f} %" for c, v in vasti.items())
@@ -292,7 +306,8 @@ def run_running(spec: RunningSpec | None = None, out: str | Path = "running",
             "description": (
                 f"Predictive symmetric running step on {spec.model} "
                 f"({running.model.total_mass:.1f} kg, 9 DeGrooteFregly2016 muscles per leg, "
-                f"rigid tendons, 2 contact spheres per foot), mean speed {spec.speed} m/s "
+                f"{spec.tendon} tendons, {_spheres_per_foot(running)} contact spheres per "
+                f"foot, stiffness ×{spec.contact_stiffness_factor:g}), mean speed {spec.speed} m/s "
                 f"imposed for every criterion, step time free in "
                 f"[{spec.step_time_bounds[0]:.3f}, {spec.step_time_bounds[1]:.3f}] s, "
                 f"{spec.metabolics} metabolics + {spec.standing_rate} W/kg, criterion scaled "
@@ -349,6 +364,9 @@ def run_running(spec: RunningSpec | None = None, out: str | Path = "running",
             results[criterion] = result
         if static:
             summary["static_optimization"] = static_summary
+        cot = {c: v["cost_of_transport_j_per_kg_m"] for c, v in summary["criteria"].items()}
+        summary["cost_of_transport_order"] = sorted(cot, key=cot.get)
+        summary["own_criterion_lowest"] = own_criterion_lowest(summary["criteria"])
         summary["findings"] = findings(summary)
         names = _figures(staging, running, results) if figures and static else []
         summary["wall_seconds"] = wallclock.perf_counter() - started

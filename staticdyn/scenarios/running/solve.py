@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from staticdyn.ocp.problem import Guess
 from staticdyn.ocp.solution import DynamicSolution
 from staticdyn.scenarios.running.problem import (
@@ -61,9 +63,7 @@ def _scales(running: RunningModel, guess: Guess) -> dict[str, float]:
 
 
 def _columns(running: RunningModel, guess: Guess, kind: str):
-    """The guess's states or controls in the layout's order (by name)."""
-    import numpy as np
-
+    """The guess's states or controls in the layout's order (by name; zeros for missing)."""
     names = getattr(guess, f"{kind[:-1]}_names")
     array = getattr(guess, kind)
     wanted = getattr(running.layout, f"{kind[:-1]}_names")
