@@ -24,6 +24,13 @@ from staticdyn.scenarios.running.spec import CRITERIA, SEED_TABLE, RunningSpec
 
 @pytest.fixture(scope="module")
 def running():
+    """The rigid-tendon variant: its muscle forces follow from the state by hand."""
+    return build_running_model(RunningSpec(tendon="rigid"))
+
+
+@pytest.fixture(scope="module")
+def compliant():
+    """The default model: compliant tendons (normalized tendon forces are states)."""
     return build_running_model(RunningSpec())
 
 
@@ -76,6 +83,20 @@ def test_minstress_is_the_stride_mean_of_squared_stress_over_pcsa(running, given
     assert values["minstress"] == pytest.approx(np.sum(stress_mpa**2) / 2, rel=1e-9)
 
 
+def test_minstress_with_compliant_tendons_reads_the_tendon_force_states(compliant, given):
+    time, states, controls, _, a = given
+    model = compliant.model
+    m = model.n_muscles
+    tendon = np.random.default_rng(1).uniform(0.0, 1.2, m)  # F̃_T = F_T / F0
+    full = np.hstack([states, np.tile(tendon, (time.size, 1))])
+    controls = np.hstack([controls, np.zeros((time.size, m))])  # dF̃_T/dt
+    assert full.shape[1] == len(compliant.layout.state_names)
+    values = criterion_values(compliant, time, full, controls)
+    # σ F / PCSA = σ F̃_T in MPa
+    assert values["minstress"] == pytest.approx(np.sum((0.25 * tendon) ** 2) / 2, rel=1e-12)
+    assert values["minact"] == pytest.approx(np.sum(a**2) / 2, rel=1e-12)
+
+
 def test_mincot_is_gross_energy_over_mass_and_displacement(running, given):
     """Isometric (zero speeds): Umberger 2003's heat is its activation-maintenance rate,
     S A^0.6 h_AM (0.4 + 0.6 f_L on the descending limb), A = a (u = a), h_AM = 1.28·50 + 25
@@ -114,6 +135,7 @@ def test_passive_penalty_vanishes_inside_the_joint_ranges(running, given):
 
 def test_spec_holds_the_seeds_numbers():
     spec = RunningSpec()
+    assert spec.tendon == "compliant"
     assert spec.speed == 3.65 and spec.standing_rate == 1.93
     assert spec.step_time_bounds == pytest.approx((0.326, 0.364))
     assert 0.5 / spec.step_time == pytest.approx(1.45, abs=0.01)  # half a 1.45 Hz stride
@@ -156,15 +178,16 @@ def test_synthetic_guess_runs_with_a_flight_phase(running):
 
 
 def test_reduced_minact_solve_converges_and_runs(running):
-    """MinAct on 15 intervals from the synthetic guess (the common guess itself): it
-    converges, keeps the imposed speed and has a flight phase."""
+    """MinAct on 15 intervals from the synthetic guess (the common guess's solve, with rigid
+    tendons: 4 times faster than compliant ones): it converges, keeps the imposed speed and
+    has a flight phase."""
     from staticdyn.scenarios.running.metrics import running_metrics
     from staticdyn.scenarios.running.problem import running_problem
     from staticdyn.scenarios.running.solve import _scales
 
     guess = synthetic_guess(running)
     scale = _scales(running, guess)["minact"]
-    gait = running_problem(running, "minact", scale, guess)
+    gait = running_problem(running, "minact", scale, guess, staged=False)
     solution = gait.solve(15, max_iterations=500, progress=False)
     assert solution.success, solution.message
     assert solution.max_constraint_violation <= 1e-4

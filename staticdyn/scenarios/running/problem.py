@@ -217,12 +217,14 @@ def _duration_times(factor: float, n_states: int) -> EndpointFunction:
 
 
 def running_problem(running: RunningModel, criterion: str, scale: float, guess: Guess,
-                    *, name: str | None = None) -> GaitProblem:
+                    *, name: str | None = None, staged: bool = True) -> GaitProblem:
     """The predictive running step minimising ``criterion`` / ``scale`` + 0.001 ε_pas (+ the
     spec's two small regularizations), from ``guess``.
 
     ``scale``: the criterion's value at the common guess (:func:`criterion_values`), so the
-    scaled criterion is 1 there.
+    scaled criterion is 1 there. ``staged``: solved after the spec's quasi-Newton stage
+    (:attr:`RunningSpec.quasi_newton_stage`; the criteria's solves), else in one solve (the
+    common guess's).
     """
     if criterion not in CRITERIA:
         raise ValueError(f"criterion must be one of {CRITERIA}, not {criterion!r}")
@@ -281,8 +283,19 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
                    f"{spec.speed} m/s, step time in [{spec.step_time_bounds[0]:.3f}, "
                    f"{spec.step_time_bounds[1]:.3f}] s, {spec.model}")
     ipopt = {**spec.ipopt, **spec.criterion_ipopt.get(criterion, {})}
+    stages: tuple = ()
+    if staged and spec.quasi_newton_stage is not None:
+        from staticdyn.gait.staging import SolveStage
+
+        stage = spec.quasi_newton_stage
+        stages = (SolveStage("quasi-newton", None,
+                             {"hessian_approximation": "limited-memory",
+                              "max_iterations": stage["max_iterations"]},
+                             solve_options={"max_iterations": stage["max_iterations"],
+                                            "ipopt_options": dict(stage["ipopt"])}),)
     return GaitProblem(problem.name, problem, layout, description, ipopt,
-                       mesh_intervals=spec.mesh_intervals, passive_torques=running.passive)
+                       mesh_intervals=spec.mesh_intervals, passive_torques=running.passive,
+                       stages=stages, continued_ipopt_options=dict(spec.polish_ipopt))
 
 
 # ----------------------------------------------------------------------------------------------

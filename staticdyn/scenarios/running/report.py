@@ -43,6 +43,8 @@ EMG_NOTE = ("The seed's activation-EMG cross-correlations (0.58 / 0.67 / 0.59) c
 def criterion_summary(solve: RunningSolve, metrics: dict[str, Any]) -> dict[str, Any]:
     """One entry of ``summary.json``'s ``criteria`` (the issue's keys first)."""
     solution = solve.solution
+    stages = (solution.solver_statistics or {}).get("stages", [])
+    iterations = solution.iterations + sum(int(s["iterations"]) for s in stages)
     return {
         "cost_of_transport_j_per_kg_m": metrics["cost_of_transport_j_per_kg_m"],
         "speed_m_per_s": metrics["speed_m_per_s"],
@@ -52,10 +54,16 @@ def criterion_summary(solve: RunningSolve, metrics: dict[str, Any]) -> dict[str,
         "peak_vasti_activation": metrics["peak_vasti_activation"],
         "objective": solution.objective,
         "status": solution.status,
-        "iterations": solution.iterations,
+        "iterations": iterations,
         "solve_seconds": solution.solve_seconds,
         "max_constraint_violation": solution.max_constraint_violation,
         "wall_seconds": solve.wall_seconds,
+        "stages": [{"stage": s["stage"], "status": s["status"], "iterations": s["iterations"],
+                    "solve_seconds": s["solve_seconds"], "objective": s["objective"]}
+                   for s in stages] + [{"stage": "exact-hessian" if stages else "single",
+                                        "status": solution.status,
+                                        "iterations": solution.iterations,
+                                        "objective": solution.objective}],
         "setup_seconds": solution.setup_seconds,
         "mesh_intervals": solution.mesh_intervals,
         "objective_terms": dict(solution.objective_terms),
@@ -354,7 +362,8 @@ def run_running(spec: RunningSpec | None = None, out: str | Path = "running",
                     solution.worst_constraint)
             result = {"outputs": outputs, "grf": vertical_grf(running, outputs)}
             if static:
-                comparison = compare_with_static(running.model, outputs)
+                comparison = compare_with_static(running.model, outputs,
+                                                 compliant=running.layout.compliant_tendons)
                 tables = comparison.pop("tables")
                 static_summary[criterion] = comparison
                 table = pd.concat(tables, axis=1)

@@ -7,7 +7,8 @@
    there. Walking solutions do not run: the synthetic step has the flight phase and the
    running joint ranges, and the coarse solve makes it dynamically consistent.
 3. Each criterion on the full mesh from the common guess, its criterion divided by its value
-   at the common guess (the seed's "scaled to the same magnitude").
+   at the common guess (the seed's "scaled to the same magnitude"), in two stages (L-BFGS,
+   then the exact Hessian: :attr:`RunningSpec.quasi_newton_stage`).
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ def common_guess(running: RunningModel, *, log_directory: Path | None = None,
     synthetic = synthetic_guess(running)
     scale = _scales(running, synthetic)[spec.guess_criterion]
     gait = running_problem(running, spec.guess_criterion, scale, synthetic,
-                           name=f"running-guess-{spec.guess_criterion}")
+                           name=f"running-guess-{spec.guess_criterion}", staged=False)
     solution = gait.solve(spec.guess_mesh_intervals, max_iterations=spec.max_iterations,
                           tolerance=spec.tolerance, constraint_tolerance=spec.tolerance,
                           progress=progress,

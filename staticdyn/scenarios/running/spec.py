@@ -69,8 +69,9 @@ class RunningSpec:
         with ``metabolic_smoothing``.
     specific_tension : σ of PCSA = F_max/σ in OC3 (Pa; the reading note's 0.25 MPa).
     passive_weight : the seed's 0.001 on ε_pas (the passive joint moments' penalty).
-    tendon : ``"rigid"`` (as Moco's 2-D examples run the model) or ``"compliant"`` (De Groote
-        2016's implicit tendon dynamics, as ap2001-2d).
+    tendon : ``"compliant"`` (De Groote 2016's implicit tendon dynamics, as ap2001-2d; the
+        seed's Hill muscles have series-elastic tendons) or ``"rigid"`` (as Moco's 2-D
+        examples run the model).
     contact_stiffness_factor : the model's contact-sphere stiffness is multiplied by this:
         Moco's walking spheres (3.07e6 N/m²) sink 6 cm at the 7 BW the first running solves
         reached, a ground spring storing the stride's energy for free (a pogo-stick gait with
@@ -95,11 +96,18 @@ class RunningSpec:
     tolerance : IPOPT ``tol`` and ``constr_viol_tol``.
     max_iterations : per solve.
     ipopt : IPOPT settings of every solve.
-    criterion_ipopt : per criterion, IPOPT settings over ``ipopt``. MinCoT with IPOPT's
-        L-BFGS Hessian and a small initial barrier parameter (a warm start): with the exact
-        Hessian of the smoothed Umberger terms (strongly indefinite, as moco-2d-metabolics'
-        Bhargava terms) IPOPT diverged from the common guess (infeasibility 30-370 after
-        100-150 iterations, measured); with L-BFGS it converges in 261 iterations.
+    quasi_newton_stage : each criterion is solved in two stages from the common guess: first
+        ``max_iterations`` IPOPT iterations with these settings (L-BFGS Hessian, a small initial
+        barrier: a warm start), then to convergence with the exact Hessian (``ipopt``) and
+        ``polish_ipopt`` from there (:class:`staticdyn.gait.staging.SolveStage`); None: one
+        exact-Hessian solve. Measured (compliant tendons, 50 intervals): with the exact
+        Hessian alone MinAct and MinCoT diverged from the common guess (infeasibility 7-370
+        after 60-150 iterations: the smoothed Umberger terms' Hessian is strongly indefinite,
+        as moco-2d-metabolics' Bhargava terms); with L-BFGS alone MinCoT crawled (dual
+        infeasibility 4e-4 after 950 iterations); L-BFGS then exact converged (MinCoT 250 + 34
+        iterations) and to a lower optimum (1.0524 against 1.0692 where L-BFGS alone was).
+    polish_ipopt : IPOPT settings of the exact-Hessian stage over ``ipopt``.
+    criterion_ipopt : per criterion, IPOPT settings over ``ipopt`` for its solve(s).
     """
 
     model: str = "moco_2d_gait"
@@ -111,7 +119,7 @@ class RunningSpec:
     metabolic_smoothing: float = 10.0
     specific_tension: float = 0.25e6
     passive_weight: float = 0.001
-    tendon: str = "rigid"
+    tendon: str = "compliant"
     contact_stiffness_factor: float = 10.0
     toe_sphere: tuple[float, float, float] | None = (0.235, -0.0157, 0.0)
     toe_sphere_radius: float = 0.015
@@ -127,9 +135,12 @@ class RunningSpec:
     tolerance: float = 1e-4
     max_iterations: int = 3000
     ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_strategy": "adaptive"})
-    criterion_ipopt: dict[str, dict[str, Any]] = field(default_factory=lambda: {
-        "mincot": {"hessian_approximation": "limited-memory",
-                   "limited_memory_aug_solver": "extended", "mu_init": 1e-4}})
+    quasi_newton_stage: dict[str, Any] | None = field(default_factory=lambda: {
+        "max_iterations": 250,
+        "ipopt": {"hessian_approximation": "limited-memory",
+                  "limited_memory_aug_solver": "extended", "mu_init": 1e-4}})
+    polish_ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_init": 1e-6})
+    criterion_ipopt: dict[str, dict[str, Any]] = field(default_factory=dict)
     bounds_degrees: dict[str, tuple[float, float]] = field(
         default_factory=running_bounds_degrees)
 
