@@ -231,3 +231,52 @@ def test_report_text_from_a_summary():
     assert rows["cost_of_transport_j_per_kg_m"][1:] == ["4.24 ± 0.90", "3.60 / 4.00",
                                                         "4.40 / 4.50", "4.70 / 5.50"]
     assert rows["speed_m_per_s"][2] == "3.64–3.67 / 3.65"
+
+
+@pytest.mark.opensim
+def test_running_contact_matches_opensim(running, tmp_path):
+    """The scenario's contact (the model's spheres ×10 stiffness plus a toe sphere per foot)
+    exported to .osim: OpenSim 4.6's SmoothSphereHalfSpaceForce gives the same forces at
+    stance postures with the feet 2-15 mm into the floor and moving."""
+    from pathlib import Path
+
+    from opensim_reference import run_opensim_script
+
+    from staticdyn.model.contact import contact_forces
+    from staticdyn.model.osim import write_osim
+
+    model = running.model
+    names = model.coordinate_names
+    rng = np.random.default_rng(3650)
+    q = np.zeros((6, model.n_coordinates))
+    qd = rng.uniform(-1.0, 1.0, q.shape)
+    for i in range(q.shape[0]):
+        q[i, names.index("pelvis_tilt")] = math.radians(rng.uniform(-20, -5))
+        for side in ("_r", "_l"):
+            q[i, names.index(f"hip_flexion{side}")] = math.radians(rng.uniform(-10, 30))
+            q[i, names.index(f"knee_angle{side}")] = math.radians(rng.uniform(-40, -5))
+            q[i, names.index(f"ankle_angle{side}")] = math.radians(rng.uniform(-30, 20))
+        q[i, names.index("pelvis_ty")] = 0.0
+        from staticdyn.scenarios.running.problem import _lowest_sphere
+
+        lowest = min(_lowest_sphere(model, q[i:i + 1], s)[0] for s in ("_r", "_l"))
+        q[i, names.index("pelvis_ty")] = -lowest - rng.uniform(0.002, 0.015)
+    osim = write_osim(model, tmp_path / "running.osim")
+    helper = Path(__file__).resolve().with_name("opensim_contact_metabolics.py")
+    task = {"model": str(osim), "metabolics": False, "states": [
+        {"q": dict(zip(names, q[i].tolist(), strict=True)),
+         "qd": dict(zip(names, qd[i].tolist(), strict=True))} for i in range(q.shape[0])]}
+    result = run_opensim_script(helper, task, tmp_path)
+    ours = contact_forces(model, q, qd)
+    assert "contactToe_r" in ours["names"] and "contactToe_l" in ours["names"]
+    loaded = 0
+    for i, entry in enumerate(result["states"]):
+        for k, name in enumerate(ours["names"]):
+            record = np.asarray(entry["contact"][name]["record"])
+            scale = max(np.abs(record[:3]).max(), 1e-9)
+            np.testing.assert_allclose(ours["force"][i, k], record[:3], rtol=0,
+                                       atol=1e-8 * max(scale, 1.0))
+            loaded += np.linalg.norm(record[:3]) > 100.0
+    assert loaded >= 4  # real loads (hundreds of N to kN)
+    toes = [ours["names"].index(f"contactToe_{side}") for side in "rl"]
+    assert np.abs(ours["force"][:, toes, 1]).max() > 100.0  # the toe spheres carry load too
