@@ -7,7 +7,7 @@ initial one mirrored, pelvis_tx excepted), which replaces the seed's periodicity
 ε_θ and ε_ω; the mean speed is an endpoint constraint, the step time free within the seed's
 ± 1 SD. Built from the planar gait layer (:mod:`staticdyn.gait.elements`): implicit skeletal
 dynamics with the Anderson 1999 passive joint moments in the residual, De Groote activation
-dynamics, rigid tendons by default (compliant as an option).
+dynamics, compliant tendons (De Groote 2016 implicit) by default, rigid as an option.
 
 The criteria (seed §2c), per stride of the right leg's nine muscles, which under the step's
 symmetry is per step over both legs' eighteen (∫_stride Σ_R = ∫_step Σ_R+L):

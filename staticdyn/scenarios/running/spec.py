@@ -80,14 +80,16 @@ class RunningSpec:
         the left's z mirrored) beside the heel and MTP ("front") ones, the seed's toe element
         (the model's toes are welded to calcn); None: two spheres.
     toe_sphere_radius : m.
-    lumbar_angle : the lumbar joint is locked here (the seed's trunk is one segment with the
-        pelvis), deg; the walking reference's mean.
-    lock_lumbar : lock the lumbar joint at ``lumbar_angle`` (else Moco's walking bounds, 0-20°,
-        and its actuator's torque penalised by ``lumbar_effort`` ∫ T² dt / t_stride).
+    lumbar_angle : where ``lock_lumbar`` locks the lumbar joint, deg (the walking reference's
+        mean); the guess's lumbar angle.
+    lock_lumbar : lock the lumbar joint at ``lumbar_angle`` (the seed's trunk is one segment
+        with the pelvis). Off by default: locked, MinAct did not converge (3000 iterations in
+        restoration, measured); unlocked it moves within Moco's walking bounds, 0-20°, its
+        actuator's torque penalised by ``lumbar_effort`` ∫ T² dt / t_stride.
     lumbar_torque_bound : bound on the lumbar actuator (that holds the lock), N m.
     acceleration_regularization : weight of ∫ Σ q̈² dt (as ap2001-2d: damps oscillating
         iterates), the same for every criterion.
-    excitation_regularization : weight of ∫ Σ (u − a)² dt / t_f, the same for every criterion
+    excitation_regularization : weight of ∫ Σ u² dt / t_stride, the same for every criterion
         (keeps excitations from chattering where the criterion does not see them).
     mesh_intervals, guess_mesh_intervals : Hermite-Simpson intervals of the criteria's solves
         and of the common guess's.
