@@ -466,10 +466,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("scenario", help="a study of a seed paper (docs/scenarios/)")
     from staticdyn.scenarios.gait2d.command import add_gait2d_parser
     from staticdyn.scenarios.jump.command import add_jump_parser
+    from staticdyn.scenarios.running.command import add_running_parser
 
     scenarios = p.add_subparsers(dest="scenario", required=True)
     add_jump_parser(scenarios)
     add_gait2d_parser(scenarios)
+    add_running_parser(scenarios)
     return parser
 
 
