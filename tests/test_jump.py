@@ -95,6 +95,21 @@ def test_reduced_optimum_is_a_squat_jump_with_a_pushing_toe(reduced):
     assert solution.states["knee_angle"].iloc[-1] > solution.states["knee_angle"].iloc[0]
 
 
+def test_body_mass_variant_jumps_at_once_from_a_static_free_crouch():
+    """--body-mass: the crouch's foot and ankle are free but static (q̈ = ȧ = ṽM = 0) and the
+    lift-off time is interior (from the fixed crouch the optimum crept to its bound)."""
+    model = jump_model(JumpSpec().with_body_mass(75.0))
+    result = solve_jump(model, "crouch", mesh_intervals=12, progress=False)
+    solution = result.solution
+    assert solution.status == "Solve_Succeeded"
+    x0, u0 = solution.states.iloc[0].to_numpy(), solution.controls.iloc[0].to_numpy()
+    assert x0[2] == pytest.approx(-model.spec.crouch_knee_flexion)
+    assert np.abs(x0[3:6]).max() == 0.0
+    assert np.abs(np.asarray(model.dynamics(x0, u0))[3:]).max() < 1e-5  # static start
+    assert result.lift_off_time < model.spec.final_time_bounds[1] - 0.1
+    assert result.jump_height > 0.0
+
+
 def test_seed_sequence_follows_section_4_3():
     from staticdyn.scenarios.jump.simulate import seed_sequence_excitation
 

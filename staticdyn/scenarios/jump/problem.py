@@ -105,21 +105,25 @@ def jump_problem(model: JumpModel, excitations: str = "continuous",
     spec, n = model.spec, model.n_muscles
     x0 = model.initial_state()
     weight = spec.total_mass * spec.gravity
+    free = spec.free_crouch  # the start: fixed (x0), or any static crouch at x0's knee
+
+    def start(i):  # initial bounds of state i: x0's value, or (free) the variable's own
+        return (None, None) if free and i != 2 else (x0[i], x0[i])
+
     states = []
     bounds = {"foot_angle": (-0.2, 1.6), "ankle_angle": (-1.0, 1.2), "knee_angle": (-2.6, 0.3)}
     for i, name in enumerate(COORDINATES):
         low, high = bounds[name]
-        states.append(Variable(name, low, high, x0[i], x0[i], scale=1.0))
+        states.append(Variable(name, low, high, *start(i), scale=1.0))
     for name in COORDINATES:  # a squat jump's knee only extends
         lowest = 0.0 if spec.squat_jump and name == "knee_angle" else -40.0
         states.append(Variable(f"{name}_speed", lowest, 40.0, 0.0, 0.0, scale=10.0))
     for i, muscle in enumerate(spec.muscle_names):
         states.append(Variable(f"{muscle}_activation", spec.minimum_activation, 1.0,
-                               x0[6 + i], x0[6 + i]))
+                               *start(6 + i)))
     for i, muscle in enumerate(spec.muscles):
         lowest = max(0.2, np.sin(muscle.pennation_angle_at_optimal) + 0.02)
-        states.append(Variable(f"{muscle.name}_fiber_length", lowest, 1.8, x0[6 + n + i],
-                               x0[6 + n + i]))
+        states.append(Variable(f"{muscle.name}_fiber_length", lowest, 1.8, *start(6 + n + i)))
     controls = ([Variable(f"{m}_excitation", 0.0, 1.0) for m in spec.muscle_names]
                 + [Variable(f"{m}_fiber_velocity", -1.0, 1.0) for m in spec.muscle_names])
 
@@ -149,6 +153,13 @@ def jump_problem(model: JumpModel, excitations: str = "continuous",
     apex = casadi.Function("jump_apex_goal", goal_inputs, [-model.apex(end[1])])
     endpoint = [EndpointConstraint("lift-off", lift_off, 0.0, 0.0, labels=["F_y(t_f)"],
                                    scale=weight)]
+    if free:  # the free crouch is static: q̈ = 0, ȧ = 0 (e = a), ṽM = 0 at t0 (q̇0 = 0: bounds)
+        static = casadi.Function("jump_static_start", end, [model.dynamics(end[0], end[2])[3:]])
+        endpoint.append(EndpointConstraint(
+            "static crouch", static, 0.0, 0.0,
+            labels=[f"{name}_acceleration" for name in COORDINATES]
+            + [f"{m}_activation_rate" for m in spec.muscle_names]
+            + [f"{m}_fiber_velocity" for m in spec.muscle_names]))
     parameters: list[Variable] = []
     if excitations == "piecewise-constant":
         if mesh_intervals % SEED_INTERVALS:

@@ -253,7 +253,8 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
     solution = best.solution
     excitation, breakpoints = _optimal_excitation(model, best, excitations)
     check = simulate(model, excitation, 1.2 * best.lift_off_time, breakpoints=breakpoints,
-                     min_lift_off_time=0.5 * best.lift_off_time)
+                     min_lift_off_time=0.5 * best.lift_off_time,
+                     initial_state=solution.states.iloc[0].to_numpy())  # free_crouch: its own
     static = compare_with_static(model, solution)
     activations = solution.states[[f"{m}_activation" for m in spec.muscle_names]]
     order = onset_order(solution.time, activations)

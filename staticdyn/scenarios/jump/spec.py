@@ -141,6 +141,14 @@ class JumpSpec:
     sequence : (muscle, intervals on) pairs of the hand-set baseline (seed §4.3).
     unilateral_toe : the toe's vertical force ≥ 0 (the pin pushes, never pulls, so the centre
         of pressure stays on the foot); off: the seed's hinge, bilateral.
+    free_crouch : the crouch's foot and ankle angles, activations and fiber lengths are
+        decision variables (the knee's flexion stays the spec's), held static at the start
+        (q̇ = 0, q̈ = 0, ȧ = 0, ṽM = 0): the static crouch at that knee flexion from which the
+        jump goes highest. Off (the seed's leg): the fixed crouch of ``crouch_*``. On for
+        :meth:`with_body_mass`: from the fixed crouch the 75-kg optimum first creeps for
+        0.4–1.7 s (load off the heel, heel raised at near-zero speed) and only then pushes, so
+        the free lift-off time ran to its bound; a quasi-static creep can be replaced by
+        starting where it ends, and with the start free it is gone (docs/scenarios/jump.md).
     squat_jump : a squat jump: the centre of mass never moves down (ẏ_com ≥ 0) and the knee
         only extends (knee speed ≥ 0): no countermovement and no rocking on the heel spring,
         which the optimizer otherwise finds from some guesses (pumping energy until the
@@ -175,6 +183,7 @@ class JumpSpec:
     sequence: tuple[tuple[str, tuple[int, ...]], ...] = SEED_SEQUENCE
     squat_jump: bool = True
     unilateral_toe: bool = True
+    free_crouch: bool = False
 
     def __post_init__(self) -> None:
         from staticdyn.errors import DataError
@@ -206,8 +215,9 @@ class JumpSpec:
         """This spec with another ``body_mass`` (kg or None). With a body mass the crouch's
         knee flexion is ``body_crouch_knee_flexion``: the point mass at the hip cannot be held
         statically at 90° (TA cannot balance the plantarflexors' passive force at the ~40° of
-        dorsiflexion that brings the COM over the foot)."""
+        dorsiflexion that brings the COM over the foot); its foot and ankle angles are free
+        (:attr:`free_crouch`)."""
         if body_mass is None:
             return replace(self, body_mass=None)
         return replace(self, body_mass=body_mass,
-                       crouch_knee_flexion=self.body_crouch_knee_flexion)
+                       crouch_knee_flexion=self.body_crouch_knee_flexion, free_crouch=True)
