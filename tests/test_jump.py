@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -95,10 +96,10 @@ def test_reduced_optimum_is_a_squat_jump_with_a_pushing_toe(reduced):
     assert solution.states["knee_angle"].iloc[-1] > solution.states["knee_angle"].iloc[0]
 
 
-def test_body_mass_variant_jumps_at_once_from_a_static_free_crouch():
-    """--body-mass: the crouch's foot and ankle are free but static (q̈ = ȧ = ṽM = 0) and the
-    lift-off time is interior (from the fixed crouch the optimum crept to its bound)."""
-    model = jump_model(JumpSpec().with_body_mass(75.0))
+def test_free_crouch_starts_static_at_the_crouch_knee():
+    """JumpSpec.free_crouch: foot and ankle angles, activations and fibers free at t0 but
+    static there (q̈ = ȧ = ṽM = 0, q̇ = 0), the knee at the crouch's flexion."""
+    model = jump_model(replace(JumpSpec().with_body_mass(75.0), free_crouch=True))
     result = solve_jump(model, "crouch", mesh_intervals=12, progress=False)
     solution = result.solution
     assert solution.status == "Solve_Succeeded"
@@ -106,8 +107,7 @@ def test_body_mass_variant_jumps_at_once_from_a_static_free_crouch():
     assert x0[2] == pytest.approx(-model.spec.crouch_knee_flexion)
     assert np.abs(x0[3:6]).max() == 0.0
     assert np.abs(np.asarray(model.dynamics(x0, u0))[3:]).max() < 1e-5  # static start
-    assert result.lift_off_time < model.spec.final_time_bounds[1] - 0.1
-    assert result.jump_height > 0.0
+    assert np.abs(x0[[0, 1]] - model.initial_state()[[0, 1]]).max() > 1e-3  # not the fixed one
 
 
 def test_seed_sequence_follows_section_4_3():

@@ -42,6 +42,10 @@ __all__ = ["GUESSES", "DEFAULT_GUESSES", "EXCITATIONS", "SEED_INTERVALS", "JumpS
 
 #: Equal intervals of the piecewise-constant excitations (seed §3).
 SEED_INTERVALS = 6
+#: m: a baseline whose COM sinks more than this below the crouch's collapsed (at 75 kg the
+#: seed's sequence lets the leg fold, −0.41 m): the ``baseline`` guess then takes its time and
+#: excitations but holds the crouch's states (a squat jump's COM never descends).
+COLLAPSE = 0.01
 #: Steepness (per unit normalized time) of the interval indicators; see
 #: :func:`_piecewise_constraint`.
 _INDICATOR_STEEPNESS = 1.0e4
@@ -190,7 +194,9 @@ def jump_guess(model: JumpModel, kind: str, baseline: Simulation | None = None) 
     ``crouch``: the crouch held for 0.4 s, excitations 0.3; ``crouch-strong``: held for
     0.25 s, excitations 0.9; ``linear``: q from the crouch to
     upright (ankle 20° plantarflexed) in 0.35 s, extensors' excitations 0.8, flexors' 0.1;
-    ``baseline``: the seed's hand-set simulation up to its lift-off (``baseline`` required).
+    ``baseline``: the seed's hand-set simulation up to its lift-off (``baseline`` required);
+    when it collapses (COM more than :data:`COLLAPSE` below the crouch's) its excitations with
+    the crouch's states held.
     """
     spec, n = model.spec, model.n_muscles
     x0 = model.initial_state()
@@ -222,6 +228,10 @@ def jump_guess(model: JumpModel, kind: str, baseline: Simulation | None = None) 
         keep = np.concatenate([[True], np.diff(baseline.time) > 1e-6])
         time = baseline.time[keep]
         states = baseline.states.to_numpy()[keep]
+        collapse = float(model.com_height(x0[:3])) - min(
+            float(model.com_height(x[:3])) for x in states)
+        if spec.squat_jump and collapse > COLLAPSE:  # a fall is no squat-jump guess: its
+            states = np.broadcast_to(x0, states.shape)  # excitations on the held crouch
         velocity = np.array([np.asarray(model.solved_velocity(x)).reshape(-1) for x in states])
         u = np.hstack([baseline.excitations.to_numpy()[keep], np.clip(velocity, -1, 1)])
         return Guess(time, states, u, state_names=names, control_names=controls)

@@ -138,17 +138,20 @@ class JumpSpec:
     baseline_extra_time : s, how long the baseline is continued (last interval's excitations)
         when it has not left the ground after the 6 intervals.
     final_time_bounds : s, the free lift-off time.
+    body_final_time_bounds : s, the free lift-off time of :meth:`with_body_mass`: at 75 kg the
+        optimum creeps (rises quasi-statically onto the toes) before it pushes and lifts off
+        after ~1.1 s; with the leg's 0.8 s bound the bound was active (docs/scenarios/jump.md).
     sequence : (muscle, intervals on) pairs of the hand-set baseline (seed §4.3).
     unilateral_toe : the toe's vertical force ≥ 0 (the pin pushes, never pulls, so the centre
         of pressure stays on the foot); off: the seed's hinge, bilateral.
     free_crouch : the crouch's foot and ankle angles, activations and fiber lengths are
         decision variables (the knee's flexion stays the spec's), held static at the start
         (q̇ = 0, q̈ = 0, ȧ = 0, ṽM = 0): the static crouch at that knee flexion from which the
-        jump goes highest. Off (the seed's leg): the fixed crouch of ``crouch_*``. On for
-        :meth:`with_body_mass`: from the fixed crouch the 75-kg optimum first creeps for
-        0.4–1.7 s (load off the heel, heel raised at near-zero speed) and only then pushes, so
-        the free lift-off time ran to its bound; a quasi-static creep can be replaced by
-        starting where it ends, and with the start free it is gone (docs/scenarios/jump.md).
+        jump goes highest. Off (the default): the fixed crouch of ``crouch_*``. From the
+        fixed crouch the 75-kg optimum first creeps (load off the heel, heel raised at
+        near-zero speed) and only then pushes; a free static start was tried against that
+        and does not remove it (it still creeps, from a crouch on the toes;
+        docs/scenarios/jump.md).
     squat_jump : a squat jump: the centre of mass never moves down (ẏ_com ≥ 0) and the knee
         only extends (knee speed ≥ 0): no countermovement and no rocking on the heel spring,
         which the optimizer otherwise finds from some guesses (pumping energy until the
@@ -163,6 +166,7 @@ class JumpSpec:
     crouch_ankle_dorsiflexion: float | None = None
     crouch_com_margin: float = 0.02
     body_crouch_knee_flexion: float = math.radians(70.0)
+    body_final_time_bounds: tuple[float, float] = (0.1, 3.0)
     minimum_activation: float = 0.01
     rise_time_constant: float = 0.022
     fall_time_constant: float = 0.200
@@ -215,9 +219,10 @@ class JumpSpec:
         """This spec with another ``body_mass`` (kg or None). With a body mass the crouch's
         knee flexion is ``body_crouch_knee_flexion``: the point mass at the hip cannot be held
         statically at 90° (TA cannot balance the plantarflexors' passive force at the ~40° of
-        dorsiflexion that brings the COM over the foot); its foot and ankle angles are free
-        (:attr:`free_crouch`)."""
+        dorsiflexion that brings the COM over the foot), and the free lift-off time is bounded
+        by ``body_final_time_bounds``."""
         if body_mass is None:
             return replace(self, body_mass=None)
         return replace(self, body_mass=body_mass,
-                       crouch_knee_flexion=self.body_crouch_knee_flexion, free_crouch=True)
+                       crouch_knee_flexion=self.body_crouch_knee_flexion,
+                       final_time_bounds=self.body_final_time_bounds)
