@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -93,6 +94,20 @@ def test_reduced_optimum_is_a_squat_jump_with_a_pushing_toe(reduced):
     assert toe.min() > -1e-3 * model.spec.total_mass * model.spec.gravity
     assert solution.states["knee_angle_speed"].min() > -1e-6
     assert solution.states["knee_angle"].iloc[-1] > solution.states["knee_angle"].iloc[0]
+
+
+def test_free_crouch_starts_static_at_the_crouch_knee():
+    """JumpSpec.free_crouch: foot and ankle angles, activations and fibers free at t0 but
+    static there (q̈ = ȧ = ṽM = 0, q̇ = 0), the knee at the crouch's flexion."""
+    model = jump_model(replace(JumpSpec().with_body_mass(75.0), free_crouch=True))
+    result = solve_jump(model, "crouch", mesh_intervals=12, progress=False)
+    solution = result.solution
+    assert solution.status == "Solve_Succeeded"
+    x0, u0 = solution.states.iloc[0].to_numpy(), solution.controls.iloc[0].to_numpy()
+    assert x0[2] == pytest.approx(-model.spec.crouch_knee_flexion)
+    assert np.abs(x0[3:6]).max() == 0.0
+    assert np.abs(np.asarray(model.dynamics(x0, u0))[3:]).max() < 1e-5  # static start
+    assert np.abs(x0[[0, 1]] - model.initial_state()[[0, 1]]).max() > 1e-3  # not the fixed one
 
 
 def test_seed_sequence_follows_section_4_3():
