@@ -25,7 +25,7 @@ report: $(STAMP_RUN)
 # A missing OpenSim fails the tests that need it here (and in CI, which runs this); plain
 # pytest skips them.
 test: $(STAMP)
-	STATICDYN_REQUIRE_OPENSIM=1 $(BIN)/python -m pytest -q
+	STATICDYN_REQUIRE_OPENSIM=1 $(BIN)/python -m pytest -q --durations=20
 
 lint: $(STAMP)
 	$(BIN)/ruff check staticdyn tests scripts benchmarks setup.py
