@@ -3,7 +3,8 @@ formulation (issue 12's benchmark).
 
 Usage::
 
-    .venv/bin/python benchmarks/dynamic_inverse_vs_moco.py [--methods trapezoidal,hermite-simpson]
+    .venv/bin/python benchmarks/dynamic_inverse_vs_moco.py \\
+        [--methods trapezoidal,hermite-simpson] [--moco-tolerances 1e-3,1e-4,1e-5]
 
 The problem: built-in model ``subject01_gait2354`` and trial ``subject01_walk1`` from 0.5 to
 1.59 s (Moco's data end a hair before 1.6 s), coordinates low-pass filtered at 6 Hz, the
@@ -21,6 +22,11 @@ from its own trajectory by its Hermite–Simpson quadrature), and, with Moco's s
 interpolated linearly to staticdyn's grid points: RMS differences of activations and
 excitations, and the RMS of the reserve moments on each side. Writes
 ``benchmarks/results/dynamic_inverse_vs_moco.json``.
+
+``--moco-tolerances`` runs Moco once per value (its convergence and constraint tolerance, one
+after another, after staticdyn): the first is the reference (``moco``, ``versus_moco``; Moco's
+default 1e-3), the others are reported under ``moco_tighter`` with the same comparison, to see
+whether Moco's solution moves as its tolerance tightens.
 """
 
 from __future__ import annotations
@@ -120,11 +126,26 @@ def compare(solution, moco) -> dict[str, float]:
     }
 
 
+def run_moco(model_path: Path, files: dict[str, Path], tolerance: float, out: Path) -> None:
+    """``benchmarks/moco_inverse.py`` in a subprocess, convergence and constraint tolerance
+    ``tolerance``, into ``out``."""
+    subprocess.run([sys.executable, str(ROOT / "benchmarks" / "moco_inverse.py"),
+                    "--model", str(model_path), "--coordinates", str(files["coordinates"]),
+                    "--loads", str(files["external_loads"]), "--start", str(START),
+                    "--end", str(END), "--lowpass", str(LOWPASS),
+                    "--convergence-tolerance", repr(tolerance),
+                    "--constraint-tolerance", repr(tolerance), "--out", str(out)], check=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--methods", default="trapezoidal,hermite-simpson")
     parser.add_argument("--moco-dir", type=Path, default=None,
-                        help="reuse a finished benchmarks/moco_inverse.py output directory")
+                        help="reuse a finished benchmarks/moco_inverse.py output directory "
+                             "for the first (reference) tolerance")
+    parser.add_argument("--moco-tolerances", default="1e-3",
+                        help="comma-separated Moco convergence = constraint tolerances; the "
+                             "first is the reference (Moco's default 1e-3)")
     parser.add_argument("--out", type=Path,
                         default=ROOT / "benchmarks" / "results" / "dynamic_inverse_vs_moco.json")
     args = parser.parse_args(argv)
@@ -148,26 +169,37 @@ def main(argv: list[str] | None = None) -> int:
         print(f"staticdyn {method}: {result['wall_seconds']:.1f} s wall, "
               f"{result['cpu_seconds']:.1f} s CPU, {result['iterations']} it, "
               f"{result['status']}, objective {result['objective']:.2f}", flush=True)
-    moco_dir = args.moco_dir
-    if moco_dir is None:
-        moco_dir = workdir / "moco"
-        subprocess.run([sys.executable, str(ROOT / "benchmarks" / "moco_inverse.py"),
-                        "--model", str(model_path), "--coordinates",
-                        str(files["coordinates"]), "--loads", str(files["external_loads"]),
-                        "--start", str(START), "--end", str(END), "--lowpass", str(LOWPASS),
-                        "--out", str(moco_dir)], check=True)
-    report["moco"] = json.loads((moco_dir / "summary.json").read_text())
-    moco = read_moco(moco_dir / "moco_solution.sto")
-    print(f"Moco: {report['moco']['solve_wall_seconds']:.1f} s wall, "
-          f"{report['moco']['iterations']} it, {report['moco']['status']}, objective "
-          f"{report['moco']['objective']:.2f}", flush=True)
-    for solution, result in zip(solutions, report["staticdyn"], strict=True):
-        result["versus_moco"] = compare(solution, moco)
-        result["speed_ratio_wall"] = report["moco"]["solve_wall_seconds"] / result["wall_seconds"]
-        result["speed_ratio_cpu"] = report["moco"]["solve_cpu_seconds"] / result["cpu_seconds"]
-        print(result["method"], json.dumps(result["versus_moco"], indent=1),
-              f"faster x{result['speed_ratio_wall']:.1f} wall, "
-              f"x{result['speed_ratio_cpu']:.1f} CPU", flush=True)
+    tolerances = [float(value) for value in args.moco_tolerances.split(",")]
+    report["moco_tighter"] = []
+    for index, tolerance in enumerate(tolerances):
+        moco_dir = args.moco_dir if index == 0 else None
+        if moco_dir is None:
+            moco_dir = workdir / f"moco_{tolerance:g}"
+            run_moco(model_path, files, tolerance, moco_dir)
+        summary = json.loads((moco_dir / "summary.json").read_text())
+        summary["convergence_tolerance"] = tolerance
+        summary["directory"] = str(moco_dir)
+        moco = read_moco(moco_dir / "moco_solution.sto")
+        print(f"Moco tolerance {tolerance:g}: {summary['solve_wall_seconds']:.1f} s wall, "
+              f"{summary['solve_cpu_seconds']:.1f} s CPU, {summary['iterations']} it, "
+              f"{summary['status']}, objective {summary['objective']:.4f}", flush=True)
+        if index == 0:
+            report["moco"] = summary
+        else:
+            summary["versus_staticdyn"] = {}
+            report["moco_tighter"].append(summary)
+        for solution, result in zip(solutions, report["staticdyn"], strict=True):
+            versus = compare(solution, moco)
+            if index == 0:
+                result["versus_moco"] = versus
+                result["speed_ratio_wall"] = summary["solve_wall_seconds"] / result["wall_seconds"]
+                result["speed_ratio_cpu"] = summary["solve_cpu_seconds"] / result["cpu_seconds"]
+            else:
+                summary["versus_staticdyn"][result["method"]] = versus
+            print(result["method"], f"Moco {tolerance:g}", json.dumps(versus, indent=1),
+                  flush=True)
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(report, indent=2) + "\n")  # after each Moco solve
     report["machine"]["load_average_end"] = list(os.getloadavg())
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=2) + "\n")

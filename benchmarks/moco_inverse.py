@@ -6,10 +6,13 @@ The set-up is Moco's usual one (``exampleMocoInverse``): ``ModOpAddExternalLoads
 ``ModOpIgnoreTendonCompliance``, ``ModOpReplaceMusclesWithDeGrooteFregly2016``,
 ``ModOpIgnorePassiveFiberForcesDGF``, ``ModOpScaleActiveFiberForceCurveWidthDGF(1.5)``,
 ``ModOpAddReserves(1)``; kinematics low-pass filtered at 6 Hz (``TabOpLowPassFilter``),
-mesh interval 0.02 s, MocoInverse's default tolerances, one thread (``parallel`` 0)::
+mesh interval 0.02 s, MocoInverse's default tolerances (convergence and constraint 1e-3;
+``--convergence-tolerance`` / ``--constraint-tolerance`` set
+``MocoInverse::set_convergence_tolerance`` / ``set_constraint_tolerance``), one thread
+(``parallel`` 0)::
 
     .venv/bin/python benchmarks/moco_inverse.py --model M.osim --coordinates ik.mot \\
-        --loads grf.xml --start 0.5 --end 1.59 --out DIR
+        --loads grf.xml --start 0.5 --end 1.59 [--convergence-tolerance 1e-4] --out DIR
 
 Writes ``DIR/moco_solution.sto`` and ``DIR/summary.json`` (wall and CPU time of the solve,
 iterations, status, objective, OpenSim version, load average).
@@ -37,6 +40,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--end", type=float, default=1.59)
     parser.add_argument("--mesh-interval", type=float, default=0.02)
     parser.add_argument("--lowpass", type=float, default=6.0)
+    parser.add_argument("--convergence-tolerance", type=float, default=None,
+                        help="MocoInverse convergence_tolerance (IPOPT tol); default Moco's 1e-3")
+    parser.add_argument("--constraint-tolerance", type=float, default=None,
+                        help="MocoInverse constraint_tolerance (IPOPT constr_viol_tol); default "
+                             "Moco's 1e-3")
     parser.add_argument("--out", required=True, type=Path)
     args = parser.parse_args(argv)
 
@@ -62,6 +70,10 @@ def main(argv: list[str] | None = None) -> int:
     inverse.set_final_time(args.end)
     inverse.set_mesh_interval(args.mesh_interval)
     inverse.set_kinematics_allow_extra_columns(True)
+    if args.convergence_tolerance is not None:
+        inverse.set_convergence_tolerance(args.convergence_tolerance)
+    if args.constraint_tolerance is not None:
+        inverse.set_constraint_tolerance(args.constraint_tolerance)
     study = inverse.initialize()
     solver = osim.MocoCasADiSolver.safeDownCast(study.updSolver())
     solver.set_parallel(0)  # one thread (MocoCasADiSolver::createCasOCProblem)
@@ -88,7 +100,9 @@ def main(argv: list[str] | None = None) -> int:
         "set_up": {"start": args.start, "end": args.end, "mesh_interval": args.mesh_interval,
                    "lowpass_hz": args.lowpass, "reserves_optimal_force": 1.0,
                    "active_force_width_scale": 1.5, "tendon": "rigid",
-                   "passive_fiber_forces": "ignored", "threads": 1},
+                   "passive_fiber_forces": "ignored", "threads": 1,
+                   "convergence_tolerance": float(inverse.get_convergence_tolerance()),
+                   "constraint_tolerance": float(inverse.get_constraint_tolerance())},
     }
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps({k: summary[k] for k in ("solve_wall_seconds", "iterations", "status",
