@@ -198,6 +198,35 @@ def test_reduced_trial_compliant_solve(subject):
     assert summary["objective"] == pytest.approx(sum(solution.objective_terms.values()))
 
 
+def test_free_midpoint_excitations_relax_hermite_simpson_as_moco_inverse(subject):
+    """Moco's discrete problem (``free_midpoint_excitations``, MocoInverse's
+    ``interpolate_control_midpoints`` false) on 0.1 s of the walk, Moco's set-up,
+    Hermite–Simpson: a relaxation of the interpolated problem (objective not larger), the
+    midpoint excitations leave the mean of their mesh values, the moments are still met at
+    every grid point (midpoints too)."""
+    from staticdyn.inverse.moco import MOCO_INVERSE_OPTIONS, moco_inverse_model, moco_reserves
+
+    _, trial = subject
+    model = moco_inverse_model(load_model("subject01_gait2354"))
+    solutions = [dynamic_inverse(model, trial.coordinates, loads=trial.external_loads,
+                                 reserves=moco_reserves(model), lowpass=6, start=0.6, end=0.7,
+                                 method="hermite-simpson",
+                                 **{**MOCO_INVERSE_OPTIONS, "free_midpoint_excitations": free})
+                 for free in (False, True)]
+    interpolated, free = solutions
+    assert interpolated.success and free.success, (interpolated.message, free.message)
+    assert free.objective <= interpolated.objective * (1 + 1e-6)
+    for solution in solutions:
+        assert solution.moment_residual.max() <= MOMENT_TOLERANCE
+        assert len(solution.excitations) == 11  # 5 intervals, midpoints included
+    excitation = free.excitations.to_numpy()
+    off_mean = excitation[1::2] - 0.5 * (excitation[:-2:2] + excitation[2::2])
+    assert np.abs(off_mean).max() > 1e-3
+    excitation = interpolated.excitations.to_numpy()
+    off_mean = excitation[1::2] - 0.5 * (excitation[:-2:2] + excitation[2::2])
+    assert np.abs(off_mean).max() <= 1e-6
+
+
 @pytest.mark.parametrize("options, message", [
     ({"muscles": "hill"}, "muscles must be one of"),
     ({"activation": "fast"}, "activation must be one of"),

@@ -91,6 +91,10 @@ class DynamicInverseProblem:
     initial_activation_from_excitation : constrain a(t0) = e(t0) (Moco's
         ``MocoInitialActivationGoal``, which ``MocoInverse`` adds); otherwise the initial
         activation is free within its bounds.
+    free_midpoint_excitations : Hermite–Simpson only: the excitations at the interval
+        midpoints are free variables, as ``MocoInverse`` sets them
+        (``interpolate_control_midpoints`` false); otherwise (default) they are the mean of the
+        two mesh values.
     reserves : reserve/residual actuator specs (as :class:`StaticProblem`).
     activation_time_constants : (n_muscles,) rise (A&P) or activation (De Groote) time
         constants, s.
@@ -107,6 +111,7 @@ class DynamicInverseProblem:
     deactivation_time_constants: tuple[float, ...] = ()
     excitation_smoothing: float = 0.0
     initial_activation_from_excitation: bool = False
+    free_midpoint_excitations: bool = False
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("muscles", self.muscles, MUSCLE_MODELS),
@@ -441,9 +446,12 @@ def optimal_control_problem(problem: DynamicInverseProblem, data: NodeData,
     # could not: the inverse-dynamics moments are not linear between mesh points). The
     # excitations are interpolated at the midpoints (Moco's ``interpolate_control_midpoints``):
     # free there, an excitation would gain a mode, +δ at mesh points and −δ/2 at midpoints,
-    # that leaves every activation unchanged and that the objective hardly determines.
+    # that leaves every activation unchanged and that the objective hardly determines; but
+    # MocoInverse leaves them free, and ``free_midpoint_excitations`` does too.
+    free = reserve_names | ({f"{n}/excitation" for n in names}
+                            if problem.free_midpoint_excitations else set())
     derivative_controls = [c.name for c in controls
-                           if c.name.endswith(("_derivative", "_rate")) or c.name in reserve_names]
+                           if c.name.endswith(("_derivative", "_rate")) or c.name in free]
     if problem.activation == "none":
         # Every grid point its own static problem: no control is interpolated at midpoints.
         derivative_controls = [c.name for c in controls]

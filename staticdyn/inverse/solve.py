@@ -168,6 +168,7 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                     activation_time_constants: tuple[float, float] | None = None,
                     excitation_smoothing: float | None = None,
                     initial_activation_from_excitation: bool = False,
+                    free_midpoint_excitations: bool = False,
                     tolerance: float = 1e-4, constraint_tolerance: float = 1e-4,
                     max_iterations: int = 500, progress: bool = False,
                     ipopt_options: dict | None = None) -> DynamicInverseSolution:
@@ -202,6 +203,9 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
         :data:`DEFAULT_SMOOTHING` for ``anderson_pandy``, 0 otherwise.
     initial_activation_from_excitation : a(t0) = e(t0) (as MocoInverse); default the initial
         activation is free.
+    free_midpoint_excitations : with ``hermite-simpson``, the excitations at the interval
+        midpoints are free variables (as MocoInverse: ``interpolate_control_midpoints``
+        false); default they are interpolated (the mean of the mesh values).
     tolerance, constraint_tolerance, max_iterations, ipopt_options : IPOPT's (``tol`` and
         ``dual_inf_tol``; ``constr_viol_tol`` and ``compl_inf_tol``: the moments are met to
         ``constraint_tolerance`` N m).
@@ -237,7 +241,8 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                                     deactivation_time_constants=tuple(fall),
                                     excitation_smoothing=float(excitation_smoothing),
                                     initial_activation_from_excitation=bool(
-                                        initial_activation_from_excitation))
+                                        initial_activation_from_excitation),
+                                    free_midpoint_excitations=bool(free_midpoint_excitations))
     probe = process_kinematics(model, coordinates, lowpass=lowpass, start=start, end=end)
     # OpenSim's low-pass filter resamples the motion, so its first and last frames may lie a
     # hair (~1e-7 s) outside the file's times, where the grid may not go.
