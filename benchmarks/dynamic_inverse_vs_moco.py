@@ -81,6 +81,7 @@ def run_staticdyn(files: dict[str, Path], method: str) -> tuple[Any, dict]:
                       "objective": solution.objective,
                       "objective_terms": solution.objective_terms,
                       "grid_points": len(solution.activations),
+                      "grid_start": float(solution.time[0]), "grid_end": float(solution.time[-1]),
                       "max_moment_residual_N_m": float(solution.moment_residual.max())}
 
 

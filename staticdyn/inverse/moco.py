@@ -6,7 +6,11 @@ Moco's examples (``exampleMocoInverse``) prepare the model with ``ModOpIgnoreTen
 ``ModOpScaleActiveFiberForceCurveWidthDGF(1.5)`` and ``ModOpAddReserves(1)``, minimize
 ∫ Σ (excitations² + reserve controls²) dt (``MocoControlGoal``) with DeGrooteFregly2016's
 activation dynamics at each muscle's own time constants and the initial activation equal to the
-initial excitation (``MocoInitialActivationGoal``), on a mesh interval of 0.02 s.
+initial excitation (``MocoInitialActivationGoal``), on a mesh interval of 0.02 s. Its solver
+(``MocoInverse::initializeInternal``) leaves the controls free at the Hermite–Simpson interval
+midpoints (``interpolate_control_midpoints`` false) and meets the multibody residuals at every
+grid point, midpoints included; ``free_midpoint_excitations`` does the same (the reserves are
+free at the midpoints in every set-up).
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ from staticdyn.model.model import Model
 #: :func:`moco_reserves`).
 MOCO_INVERSE_OPTIONS = {"muscles": "flv", "activation": "de_groote", "criterion": "excitation",
                         "exponent": 2.0, "mesh_interval": 0.02, "excitation_smoothing": 0.0,
-                        "initial_activation_from_excitation": True}
+                        "initial_activation_from_excitation": True,
+                        "free_midpoint_excitations": True}
 #: ``ModOpScaleActiveFiberForceCurveWidthDGF`` of Moco's examples.
 ACTIVE_FORCE_WIDTH_SCALE = 1.5
 #: ``ModOpAddReserves`` optimal force of Moco's examples (N m or N).

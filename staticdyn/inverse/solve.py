@@ -243,12 +243,14 @@ def dynamic_inverse(model: Model, coordinates: pd.DataFrame | str | Path,
                                     initial_activation_from_excitation=bool(
                                         initial_activation_from_excitation),
                                     free_midpoint_excitations=bool(free_midpoint_excitations))
-    probe = process_kinematics(model, coordinates, lowpass=lowpass, start=start, end=end)
-    # OpenSim's low-pass filter resamples the motion, so its first and last frames may lie a
-    # hair (~1e-7 s) outside the file's times, where the grid may not go.
+    process_kinematics(model, coordinates, lowpass=lowpass, start=start, end=end)  # checks
+    # The grid spans the requested range, or the file's times: the spline of the (filtered)
+    # coordinates covers them (OpenSim's low-pass filter resamples the motion, so its first
+    # and last frames may lie a hair, ~1e-7 s, outside the file's times, where the grid may
+    # not go). Not the storage frames within the range: an end between frames (1.59 s on
+    # 60 Hz data) would become the last frame before it (1.5833 s).
     recorded = load_coordinates(coordinates)["time"].to_numpy(dtype=float)
-    first = max(float(probe.time[0]), float(recorded[0]))
-    last = min(float(probe.time[-1]), float(recorded[-1]))
+    first, last = float(recorded[0]), float(recorded[-1])
     start = first if start is None else max(float(start), first)
     end = last if end is None else min(float(end), last)
     intervals, times = collocation_times(start, end, mesh_interval, method)
