@@ -65,7 +65,8 @@ def simpson_integral(time, values):
     return float(np.sum(h / 6 * (values[:-2:2] + 4 * values[1::2] + values[2::2])))
 
 
-def run_staticdyn(files: dict[str, Path], method: str) -> tuple[Any, dict]:
+def run_staticdyn(files: dict[str, Path], method: str,
+                  tolerance: float = 1e-4) -> tuple[Any, dict]:
     import staticdyn as sd
     from staticdyn.inverse.moco import MOCO_INVERSE_OPTIONS, moco_inverse_model, moco_reserves
 
@@ -73,9 +74,11 @@ def run_staticdyn(files: dict[str, Path], method: str) -> tuple[Any, dict]:
     wall, cpu = time.perf_counter(), time.process_time()
     solution = sd.dynamic_inverse(model, files["coordinates"], loads=files["external_loads"],
                                   reserves=moco_reserves(model), lowpass=LOWPASS, start=START,
-                                  end=END, method=method, **MOCO_INVERSE_OPTIONS)
+                                  end=END, method=method, tolerance=tolerance,
+                                  constraint_tolerance=tolerance, **MOCO_INVERSE_OPTIONS)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    return solution, {"method": method, "wall_seconds": wall, "cpu_seconds": cpu,
+    return solution, {"method": method, "tolerance": tolerance,
+                      "wall_seconds": wall, "cpu_seconds": cpu,
                       "ipopt_wall_seconds": solution.solve_seconds,
                       "iterations": solution.iterations, "status": solution.status,
                       "objective": solution.objective,
@@ -144,6 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--moco-dir", type=Path, default=None,
                         help="reuse a finished benchmarks/moco_inverse.py output directory "
                              "for the first (reference) tolerance")
+    parser.add_argument("--tolerance", type=float, default=1e-6,
+                        help="staticdyn's IPOPT tol = constr_viol_tol (default 1e-6: at 1e-4 "
+                             "the muscle term, 0.06 %% of the objective, is not converged)")
     parser.add_argument("--moco-tolerances", default="1e-3",
                         help="comma-separated Moco convergence = constraint tolerances; the "
                              "first is the reference (Moco's default 1e-3)")
@@ -164,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         "staticdyn": [], "workdir": str(workdir)}
     solutions = []
     for method in args.methods.split(","):
-        solution, result = run_staticdyn(files, method)
+        solution, result = run_staticdyn(files, method, args.tolerance)
         solutions.append(solution)
         report["staticdyn"].append(result)
         print(f"staticdyn {method}: {result['wall_seconds']:.1f} s wall, "
