@@ -11,6 +11,10 @@ initial excitation (``MocoInitialActivationGoal``), on a mesh interval of 0.02 s
 midpoints (``interpolate_control_midpoints`` false) and meets the multibody residuals at every
 grid point, midpoints included; ``free_midpoint_excitations`` does the same (the reserves are
 free at the midpoints in every set-up).
+With ``method="hermite-simpson"`` this is Moco's discrete problem; solve it to
+``tolerance=1e-6`` or tighter to compare muscle terms: at the default 1e-4 the muscle term (0.06 %
+of an objective dominated by the pelvis reserves) stops ~3 % above its optimum
+(docs/dynamic_inverse.md).
 """
 
 from __future__ import annotations
