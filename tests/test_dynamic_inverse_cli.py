@@ -66,7 +66,8 @@ def test_dynamic_inverse_contract_with_contact(trial_files, tmp_path):
 
 def test_moco_set_up_names_moco_inverse_formulation(trial_files, tmp_path):
     """``--moco``: DeGroote activation dynamics, the excitation criterion, a reserve of
-    optimal force 1 on each of the 23 coordinates, rigid FLV muscles."""
+    optimal force 1 on each of the 23 coordinates, rigid FLV muscles, Moco's transcription
+    (Hermite–Simpson with free midpoint excitations)."""
     out = tmp_path / "moco"
     result = run("dynamic-inverse", *motion_arguments(trial_files), "--loads",
                  str(trial_files["external_loads"]), "--moco", "--quiet", "--out", str(out))
@@ -76,6 +77,16 @@ def test_moco_set_up_names_moco_inverse_formulation(trial_files, tmp_path):
     assert summary["muscles"] == "flv" and len(summary["reserves"]) == 23
     assert set(summary["objective_terms"]) == {"muscle_excitation", "reserves"}
     assert summary["max_moment_residual"] <= 1e-3
+    assert summary["method"] == "hermite-simpson"
+
+
+def test_tolerance_must_be_positive(trial_files, tmp_path):
+    out = tmp_path / "di"
+    result = run("dynamic-inverse", *motion_arguments(trial_files), "--loads",
+                 str(trial_files["external_loads"]), "--tolerance", "-1", "--quiet",
+                 "--out", str(out))
+    assert result.returncode != 0 and "--tolerance" in result.stderr
+    assert not out.exists()
 
 
 def test_unconverged_solve_keeps_its_last_iterate_and_exits_4(trial_files, tmp_path):

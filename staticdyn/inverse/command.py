@@ -14,6 +14,17 @@ import sys
 from pathlib import Path
 
 
+def _positive_number(text: str) -> float:
+    """argparse type: a number > 0 (an IPOPT tolerance)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
 def add_dynamic_inverse_parser(commands) -> None:
     """Register ``dynamic-inverse`` on the ``staticdyn`` subcommands."""
     p = commands.add_parser(
@@ -51,13 +62,18 @@ def add_dynamic_inverse_parser(commands) -> None:
                    help="OpenSim Moco's usual MocoInverse set-up: DeGroote muscles, rigid "
                         "tendons, passive fiber forces ignored, active force-length width x1.5, "
                         "De Groote activation dynamics, excitation criterion, reserves of "
-                        "optimal force 1 on every coordinate unless --reserves; overrides "
+                        "optimal force 1 on every coordinate unless --reserves, free "
+                        "excitations at the interval midpoints, Hermite-Simpson and IPOPT "
+                        "tolerance 1e-6 unless --transcription/--tolerance; overrides "
                         "--muscles, --activation, --criterion, --exponent")
     p.add_argument("--mesh-interval", type=float, default=0.02, help="s (default 0.02)")
     p.add_argument("--transcription", choices=("trapezoidal", "hermite-simpson"),
-                   default="trapezoidal",
-                   help="collocation scheme (default trapezoidal: collocation points = mesh "
-                        "points; hermite-simpson also meets the moments at the midpoints)")
+                   default=None,
+                   help="collocation scheme (default trapezoidal, hermite-simpson with --moco: "
+                        "trapezoidal's collocation points are the mesh points; hermite-simpson "
+                        "also meets the moments at the midpoints)")
+    p.add_argument("--tolerance", type=_positive_number, default=None,
+                   help="IPOPT tolerance (default 1e-4, 1e-6 with --moco)")
     p.add_argument("--contact", action="store_true",
                    help="also joint contact forces (joint_contact.sto); needs --loads")
     p.add_argument("--max-iterations", type=int, default=500)
@@ -87,16 +103,26 @@ def command_dynamic_inverse(args: argparse.Namespace) -> int:
     options = {"muscles": args.muscles, "activation": args.activation,
                "criterion": args.criterion, "exponent": args.exponent,
                "mesh_interval": args.mesh_interval}
+    method, tolerance = args.transcription or "trapezoidal", args.tolerance or 1e-4
     if args.moco:
-        from staticdyn.inverse.moco import MOCO_INVERSE_OPTIONS, moco_inverse_model, moco_reserves
+        from staticdyn.inverse.moco import (
+            MOCO_INVERSE_METHOD,
+            MOCO_INVERSE_OPTIONS,
+            MOCO_INVERSE_TOLERANCE,
+            moco_inverse_model,
+            moco_reserves,
+        )
 
         model = moco_inverse_model(model)
         reserves = moco_reserves(model) if reserves is None else reserves
         options = {**MOCO_INVERSE_OPTIONS, "mesh_interval": args.mesh_interval}
+        method = args.transcription or MOCO_INVERSE_METHOD
+        tolerance = args.tolerance or MOCO_INVERSE_TOLERANCE
     started = wallclock.perf_counter()
     solution = dynamic_inverse(
         model, args.coordinates, moments=args.moments, loads=args.loads, reserves=reserves,
-        start=args.start, end=args.end, lowpass=args.lowpass, method=args.transcription,
+        start=args.start, end=args.end, lowpass=args.lowpass, method=method,
+        tolerance=tolerance,
         max_iterations=args.max_iterations, progress=not args.quiet,
         ipopt_options=ipopt_options, **options)
     contact = None

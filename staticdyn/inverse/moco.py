@@ -31,6 +31,10 @@ MOCO_INVERSE_OPTIONS = {"muscles": "flv", "activation": "de_groote", "criterion"
                         "free_midpoint_excitations": True}
 #: ``ModOpScaleActiveFiberForceCurveWidthDGF`` of Moco's examples.
 ACTIVE_FORCE_WIDTH_SCALE = 1.5
+#: The transcription of Moco's discrete problem (with ``free_midpoint_excitations``).
+MOCO_INVERSE_METHOD = "hermite-simpson"
+#: IPOPT tolerance that brings the muscle term to its optimum (docs/dynamic_inverse.md).
+MOCO_INVERSE_TOLERANCE = 1e-6
 #: ``ModOpAddReserves`` optimal force of Moco's examples (N m or N).
 RESERVE_OPTIMAL_FORCE = 1.0
 
