@@ -20,21 +20,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from rounding_robustness import cpu_model  # benchmarks/: the lscpu model name
 
 from staticdyn.scenarios.gait2d.model import gait_model
 from staticdyn.scenarios.gait2d.problem import solve_gait
 from staticdyn.scenarios.gait2d.report import SEED_SOLVE_SECONDS, step_outputs
 from staticdyn.scenarios.gait2d.spec import Gait2DSpec
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def _solve(spec: Gait2DSpec, guess=None) -> tuple[dict, object]:
@@ -69,7 +60,7 @@ def main() -> None:
         record, solve = _solve(spec)
         runs.append(record)
         best = solve
-    result = {"machine": {"cpu": _cpu_model(), "cpus": os.cpu_count(),
+    result = {"machine": {"cpu": cpu_model(), "cpus": os.cpu_count(),
                           "python": platform.python_version()},
               "date": time.strftime("%Y-%m-%d %H:%M"),
               "seed_solve_seconds": SEED_SOLVE_SECONDS, "target_seconds": 10.0,

@@ -18,20 +18,12 @@ import platform
 import time
 from pathlib import Path
 
+from rounding_robustness import cpu_model  # benchmarks/: the lscpu model name
+
 from staticdyn.scenarios.running.report import run_running
 from staticdyn.scenarios.running.spec import RunningSpec
 
 LIMIT_SECONDS = 600.0
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def main() -> None:
@@ -54,7 +46,7 @@ def main() -> None:
         print(f"{criterion}: {entry['status']}, {entry['iterations']} it, IPOPT "
               f"{entry['solve_seconds']:.1f} s, solve wall {entry['wall_seconds']:.1f} s, "
               f"CoT {entry['cost_of_transport_j_per_kg_m']:.2f}")
-    result = {"machine": {"cpu": _cpu_model(), "cpus": os.cpu_count(),
+    result = {"machine": {"cpu": cpu_model(), "cpus": os.cpu_count(),
                           "load_average_before": load_before,
                           "load_average_after": os.getloadavg(),
                           "python": platform.python_version()},

@@ -28,12 +28,26 @@ from staticdyn.ocp.problem import Guess
 from staticdyn.ocp.solution import DynamicSolution
 
 __all__ = ["NamedSolve", "solve_named_problem", "write_solution_directory",
-           "FAILED_SOLUTION_FILE", "DIAGNOSTICS_FILE"]
+           "write_solution_or_last_iterate", "FAILED_SOLUTION_FILE", "DIAGNOSTICS_FILE"]
 
 #: What a failed solve's last iterate is written as (a converged one is ``solution.sto``).
 FAILED_SOLUTION_FILE = "last_iterate.sto"
 #: The failed solve's diagnostics: status, worst constraint, violation per constraint block.
 DIAGNOSTICS_FILE = "diagnostics.json"
+
+
+def write_solution_or_last_iterate(solution: DynamicSolution, directory: Path) -> str | None:
+    """A converged solution's files (``solution.to_sto``) in ``directory``, or a failed solve's
+    last iterate as :data:`FAILED_SOLUTION_FILE` (never ``solution.sto``), as ``staticdyn
+    dynamic`` does. Returns the failed solve's worst constraint (text), None when converged."""
+    if solution.success:
+        solution.to_sto(directory)
+        return None
+    from staticdyn.io.storage import write_storage
+
+    write_storage(solution.table(), Path(directory) / FAILED_SOLUTION_FILE,
+                  name=solution.problem.name)
+    return str(solution.worst_constraint)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from staticdyn.gait.run import write_solution_or_last_iterate
 from staticdyn.scenarios.gait2d.model import GaitModel, gait_model
 from staticdyn.scenarios.gait2d.problem import (
     CONTACT_GUESS_SINK,
@@ -372,14 +373,9 @@ def run_gait2d(spec: Gait2DSpec, out: str | Path, *, progress: bool = True,
     time, _, loads = two_strides(model, outputs)
     strides = external_loads(ground_reaction_table(time, loads))
     with staged_directory(out) as staging:
-        if solution.success:
-            solution.to_sto(staging)
-        else:  # as `staticdyn dynamic` does: a failed solve's last iterate, never solution.sto
-            from staticdyn.gait.run import FAILED_SOLUTION_FILE
-
-            write_storage(solution.table(), staging / FAILED_SOLUTION_FILE,
-                          name=solution.problem.name)
-            summary["worst_constraint"] = str(solution.worst_constraint)
+        worst = write_solution_or_last_iterate(solution, staging)
+        if worst is not None:
+            summary["worst_constraint"] = worst
         write_osim(model.skeleton, staging / "skeleton.osim")
         write_external_loads(strides, staging / "ground_reactions.xml",
                              staging / "ground_reactions.mot", name="gait2d ground reactions")

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from staticdyn.gait.run import write_solution_or_last_iterate
 from staticdyn.scenarios.jump.model import COORDINATES, JumpModel, jump_model
 from staticdyn.scenarios.jump.problem import (
     DEFAULT_GUESSES,
@@ -301,14 +302,9 @@ def run_jump(spec: JumpSpec, out: str | Path, *, guesses: Sequence[str] = DEFAUL
         "wall_seconds": None,
     }
     with staged_directory(out) as staging:
-        if solution.success:
-            solution.to_sto(staging)
-        else:  # as `staticdyn dynamic` does: a failed solve's last iterate, never solution.sto
-            from staticdyn.gait.run import FAILED_SOLUTION_FILE
-
-            write_storage(solution.table(), staging / FAILED_SOLUTION_FILE,
-                          name=solution.problem.name)
-            summary["worst_constraint"] = str(solution.worst_constraint)
+        worst = write_solution_or_last_iterate(solution, staging)
+        if worst is not None:
+            summary["worst_constraint"] = worst
         from staticdyn.model.osim import write_osim
 
         write_osim(model.skeleton, staging / "skeleton.osim")

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from staticdyn.gait.outputs import GaitOutputs, gait_outputs
+from staticdyn.gait.run import write_solution_or_last_iterate
 from staticdyn.scenarios.running.metrics import (
     STANCE_THRESHOLD,
     running_metrics,
@@ -297,7 +298,6 @@ def run_running(spec: RunningSpec | None = None, out: str | Path = "running",
     Returns the ``summary.json`` document.
     """
     from staticdyn.atomic import atomic_write_json, atomic_write_text, staged_directory
-    from staticdyn.io.storage import write_storage
 
     spec = spec or RunningSpec()
     started = wallclock.perf_counter()
@@ -351,15 +351,9 @@ def run_running(spec: RunningSpec | None = None, out: str | Path = "running",
             summary["criteria"][criterion] = criterion_summary(solve, metrics)
             directory = staging / criterion
             directory.mkdir()
-            if solution.success:
-                solution.to_sto(directory)
-            else:
-                from staticdyn.gait.run import FAILED_SOLUTION_FILE
-
-                write_storage(solution.table(), directory / FAILED_SOLUTION_FILE,
-                              name=solution.problem.name)
-                summary["criteria"][criterion]["worst_constraint"] = str(
-                    solution.worst_constraint)
+            worst = write_solution_or_last_iterate(solution, directory)
+            if worst is not None:
+                summary["criteria"][criterion]["worst_constraint"] = worst
             result = {"outputs": outputs, "grf": vertical_grf(running, outputs)}
             if static:
                 comparison = compare_with_static(running.model, outputs,
