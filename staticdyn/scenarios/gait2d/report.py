@@ -10,7 +10,6 @@ pelvis_tx and every x advanced by one step length), alternating.
 
 from __future__ import annotations
 
-import html
 import time as wallclock
 from collections.abc import Sequence
 from dataclasses import replace
@@ -36,6 +35,7 @@ from staticdyn.scenarios.gait2d.static_comparison import (
     external_loads,
     ground_reaction_table,
 )
+from staticdyn.scenarios.page import figures_html, scenario_page, summary_table_html
 
 __all__ = ["SEED_SOLVE_SECONDS", "StepOutputs", "double_hump", "ground_difference",
            "left_cycle", "run_gait2d", "step_outputs", "two_strides"]
@@ -248,14 +248,10 @@ def _figures(directory: Path, model: GaitModel, outputs: StepOutputs, static: di
 
 
 def _index_html(summary: dict, figures: Sequence[str]) -> str:
-    rows = "".join(f"<tr><td>{html.escape(str(key))}</td><td>{html.escape(str(value))}</td></tr>"
-                   for key, value in summary.items() if not isinstance(value, dict | list))
-    images = "".join(f'<figure><img src="{name}" alt="{name}"><figcaption>{name}</figcaption>'
-                     "</figure>" for name in figures)
-    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>predictive 2-D gait"
-            "</title></head><body><section id='gait2d'><h2>Predictive 2-D gait with muscle "
-            "forces as design variables (seed predictive_2d_gait.txt)</h2><table>" + rows
-            + "</table>" + images + "</section></body></html>\n")
+    return scenario_page("gait2d", "predictive 2-D gait",
+                         "Predictive 2-D gait with muscle forces as design variables (seed "
+                         "predictive_2d_gait.txt)",
+                         summary_table_html(summary) + figures_html(figures))
 
 
 def _summary(model: GaitModel, solve: GaitSolve, outputs: StepOutputs, static: dict) -> dict:

@@ -7,7 +7,6 @@ output).
 
 from __future__ import annotations
 
-import html
 import time as wallclock
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,6 +30,7 @@ from staticdyn.scenarios.jump.simulate import (
 )
 from staticdyn.scenarios.jump.spec import JumpSpec
 from staticdyn.scenarios.jump.static_comparison import compare_with_static
+from staticdyn.scenarios.page import figures_html, scenario_page, summary_table_html
 
 __all__ = ["ONSET_THRESHOLD", "extensor_order", "ground_reactions", "onset_order", "run_jump"]
 
@@ -191,14 +191,9 @@ def ground_reactions(model: JumpModel, solution) -> pd.DataFrame:
 
 
 def _index_html(summary: dict, figures: Sequence[str]) -> str:
-    rows = "".join(f"<tr><td>{html.escape(str(key))}</td><td>{html.escape(str(value))}</td></tr>"
-                   for key, value in summary.items() if not isinstance(value, dict | list))
-    images = "".join(f'<figure><img src="{name}" alt="{name}"><figcaption>{name}</figcaption>'
-                     "</figure>" for name in figures)
-    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>max-height jump</title>"
-            "</head><body><section id='jump'><h2>Maximum-height jump (seed "
-            "max_height_jump.txt)</h2><table>" + rows + "</table>" + images
-            + "</section></body></html>\n")
+    return scenario_page("jump", "max-height jump",
+                         "Maximum-height jump (seed max_height_jump.txt)",
+                         summary_table_html(summary) + figures_html(figures))
 
 
 def _optimal_excitation(model: JumpModel, best: JumpSolve, excitations: str):

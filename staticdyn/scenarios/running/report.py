@@ -18,6 +18,7 @@ import pandas as pd
 
 from staticdyn.gait.outputs import GaitOutputs, gait_outputs
 from staticdyn.gait.run import write_solution_or_last_iterate
+from staticdyn.scenarios.page import figures_html, scenario_page
 from staticdyn.scenarios.running.metrics import (
     STANCE_THRESHOLD,
     running_metrics,
@@ -230,21 +231,19 @@ def _index_html(summary: dict[str, Any], figures: Sequence[str]) -> str:
                   for kind in ("ideal", "flv")) + "</tr>"
         for c, v in summary.get("static_optimization", {}).items())
     findings = "".join(f"<li>{html.escape(line)}</li>" for line in summary["findings"])
-    images = "".join(f'<figure><img src="{name}" alt="{name}"><figcaption>{name}</figcaption>'
-                     "</figure>" for name in figures)
-    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>running criteria</title>"
-            "</head><body><section id='running'><h2>Optimality criteria for running (seed "
-            "miller_2012_running_optimality.txt)</h2>"
-            f"<p>{html.escape(summary['description'])}</p>"
-            f"<table border='1'>{head}{body}</table><ul>{findings}</ul>"
-            "<h3>Solves</h3><table border='1'><tr><th>criterion</th><th>status</th>"
-            "<th>iterations</th><th>IPOPT s</th><th>max violation</th><th>objective</th></tr>"
-            f"{runs}</table>"
-            "<h3>Static optimization on each criterion's kinematics (mean over muscles of the "
-            "RMS difference from the dynamic solution)</h3><table border='1'><tr><th>criterion"
-            "</th><th>ideal: force (F0)</th><th>ideal: activation</th><th>FLV: force (F0)</th>"
-            f"<th>FLV: activation</th></tr>{static_rows}</table>"
-            f"<p>{html.escape(EMG_NOTE)}</p>{images}</section></body></html>\n")
+    return scenario_page(
+        "running", "running criteria",
+        "Optimality criteria for running (seed miller_2012_running_optimality.txt)",
+        f"<p>{html.escape(summary['description'])}</p>"
+        f"<table border='1'>{head}{body}</table><ul>{findings}</ul>"
+        "<h3>Solves</h3><table border='1'><tr><th>criterion</th><th>status</th>"
+        "<th>iterations</th><th>IPOPT s</th><th>max violation</th><th>objective</th></tr>"
+        f"{runs}</table>"
+        "<h3>Static optimization on each criterion's kinematics (mean over muscles of the "
+        "RMS difference from the dynamic solution)</h3><table border='1'><tr><th>criterion"
+        "</th><th>ideal: force (F0)</th><th>ideal: activation</th><th>FLV: force (F0)</th>"
+        f"<th>FLV: activation</th></tr>{static_rows}</table>"
+        f"<p>{html.escape(EMG_NOTE)}</p>" + figures_html(figures))
 
 
 def _spheres_per_foot(running: RunningModel) -> int:
