@@ -103,7 +103,9 @@ def command_dynamic_inverse(args: argparse.Namespace) -> int:
     options = {"muscles": args.muscles, "activation": args.activation,
                "criterion": args.criterion, "exponent": args.exponent,
                "mesh_interval": args.mesh_interval}
-    method, tolerance = args.transcription or "trapezoidal", args.tolerance or 1e-4
+    # the scheme and tolerance given; dynamic_inverse's own defaults otherwise
+    solver = {key: value for key, value in (("method", args.transcription),
+                                            ("tolerance", args.tolerance)) if value is not None}
     if args.moco:
         from staticdyn.inverse.moco import (
             MOCO_INVERSE_METHOD,
@@ -116,13 +118,11 @@ def command_dynamic_inverse(args: argparse.Namespace) -> int:
         model = moco_inverse_model(model)
         reserves = moco_reserves(model) if reserves is None else reserves
         options = {**MOCO_INVERSE_OPTIONS, "mesh_interval": args.mesh_interval}
-        method = args.transcription or MOCO_INVERSE_METHOD
-        tolerance = args.tolerance or MOCO_INVERSE_TOLERANCE
+        solver = {"method": MOCO_INVERSE_METHOD, "tolerance": MOCO_INVERSE_TOLERANCE, **solver}
     started = wallclock.perf_counter()
     solution = dynamic_inverse(
         model, args.coordinates, moments=args.moments, loads=args.loads, reserves=reserves,
-        start=args.start, end=args.end, lowpass=args.lowpass, method=method,
-        tolerance=tolerance,
+        start=args.start, end=args.end, lowpass=args.lowpass, **solver,
         max_iterations=args.max_iterations, progress=not args.quiet,
         ipopt_options=ipopt_options, **options)
     contact = None
