@@ -63,8 +63,9 @@ class NodeFunction:
     x, u, p, and t when the final time is free (otherwise t is a constant of the node). Both
     are built on first use. Several functions evaluated at the same nodes are differentiated
     together, after eliminating their common subexpressions (e.g. the kinematics and contact
-    forces that a skeletal residual and a ground-reaction goal share), and the derivatives'
-    common subexpressions are eliminated too: 30-40 % fewer instructions. The Jacobian is by
+    forces that a skeletal residual and a ground-reaction goal share), and the first
+    derivatives' common subexpressions are eliminated too (30-40 % fewer instructions; not the
+    Hessian's, where the pass costs far more than it saves). The Jacobian is by
     forward mode, as CasADi's own for the mapped functions, except for a scalar value.
     """
 
@@ -154,7 +155,9 @@ class NodeFunction:
             multiplier = self.kind.sym("multiplier", self.n_out)
             lagrangian = casadi.dot(multiplier, self.value)
             if self.kind is casadi.SX:
-                hessian = casadi.cse(casadi.triu(casadi.hessian(lagrangian, self.v[index])[0]))
+                # no common-subexpression pass here: on ap2001-3d's node it took 23 s of
+                # setup to remove 5 % of the instructions (docs/ap2001_3d.md); same values
+                hessian = casadi.triu(casadi.hessian(lagrangian, self.v[index])[0])
             else:
                 hessian = casadi.triu(casadi.hessian(lagrangian, self.v)[0][index, index])
             self._hessian = (casadi.Function(f"{self.name}_node_hessian",
