@@ -7,6 +7,8 @@ derivative a control, the fiber-tendon equilibrium a path constraint, as Moco's
 DeGrooteFregly2016Muscle with ``tendon_compliance_dynamics_mode`` "implicit"), smooth
 foot-ground contact, coordinate actuators and metabolic rate.
 Built once per model and option set, then ``map``-ped over the mesh by the transcription.
+A designed model's node function (:mod:`staticdyn.model.design`: geometry, masses and muscle
+parameters SX expressions of design parameters) takes them as a last input ``design``.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from staticdyn.model.metabolics import metabolic_rate_function
 from staticdyn.model.model import Model
 from staticdyn.model.multibody import cached, inverse_dynamics_function, symbolic
 from staticdyn.model.muscles import muscle_model, parameters_from_opensim
+from staticdyn.model.parametric import design_arguments, design_inputs, total_mass, vector
 from staticdyn.model.paths import muscle_tendon_length_expression
 
 SX = casadi.SX
@@ -126,6 +129,10 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
 
     ``tendon``: ``"rigid"`` or ``"compliant"`` (for every muscle, whatever the model's
     ``ignore_tendon_compliance``).
+
+    A designed model (:func:`staticdyn.model.design.designed_model`) gives a function with one
+    more, last, input ``design`` (n_design,): the design parameters its geometry, masses and
+    muscle parameters are expressions of.
     """
     if tendon not in TENDONS:
         raise ValueError(f"tendon must be one of {TENDONS}, not {tendon!r}")
@@ -182,39 +189,41 @@ def node_function(model: Model, *, metabolics: str | None = "bhargava2004",
         for k, actuator in enumerate(model.actuators):
             j = model.coordinate_index(actuator.coordinate)
             actuator_forces[j] += actuator.optimal_force * control[k]
+        design = design_arguments(model)
         if model.contact_forces:
             contact, bodies = contact_forces_function(model)
-            contact_force, contact_point = contact(s.q, s.qd)
+            contact_force, contact_point = contact(s.q, s.qd, *design)
         else:
             bodies = ()
             contact_force = contact_point = SX(0, 1)
         inverse = inverse_dynamics_function(model, tuple(bodies))
         torque = SX.zeros(contact_force.numel())
-        tau = inverse(s.q, s.qd, s.qdd, contact_force, contact_point, torque)
+        tau = inverse(s.q, s.qd, s.qdd, contact_force, contact_point, torque, *design)
         residual = tau - muscle_moments - actuator_forces
         if metabolics and m:
             rate = metabolic_rate_function(model, metabolics,
                                            _optimization_settings(metabolics))
-            optimal = SX(np.array([mu.optimal_fiber_length for mu in model.muscles]))
+            optimal = vector([mu.parameters["optimal_fiber_length"] for mu in model.muscles])
             vmax = SX(np.array([float(mu.parameters.get("max_contraction_velocity", 10.0))
                                 for mu in model.muscles]))
             fiber_velocity_si = casadi.vertcat(*fiber_velocities) * optimal * vmax
             total, per_muscle, _ = rate(excitation, activation, casadi.vertcat(*fiber_lengths),
                                         fiber_velocity_si, casadi.vertcat(*active_forces),
                                         casadi.vertcat(*passive_forces),
-                                        casadi.vertcat(*active_multipliers))
+                                        casadi.vertcat(*active_multipliers), *design)
         else:
             total, per_muscle = SX(0), SX.zeros(m)
+        extra, extra_names = design_inputs(model)
         function = casadi.Function(
             "musculoskeletal_node",
             [s.q, s.qd, s.qdd, activation, excitation, control, tendon_force,
-             tendon_force_derivative],
+             tendon_force_derivative, *extra],
             [residual, force, muscle_moments, contact_force, total, per_muscle, lengths,
              casadi.vertcat(*fiber_lengths) if m else SX(0, 1),
              casadi.vertcat(*fiber_velocities) if m else SX(0, 1),
              casadi.vertcat(*equilibrium) if equilibrium else SX(0, 1)],
             ["q", "qd", "qdd", "activation", "excitation", "actuator_control",
-             "normalized_tendon_force", "normalized_tendon_force_derivative"],
+             "normalized_tendon_force", "normalized_tendon_force_derivative", *extra_names],
             ["residual", "muscle_force", "muscle_moments", "contact_force", "metabolic_rate",
              "muscle_metabolic_rates", "muscle_tendon_length", "normalized_fiber_length",
              "normalized_fiber_velocity", "equilibrium_residual"])
@@ -245,7 +254,8 @@ def forward_dynamics_function(model: Model, *, path_smoothing: float | None = No
     q̈ = −M⁻¹ r(q̈ = 0) with M = ∂residual/∂q̈ (the mass matrix), solved symbolically (sparse
     QR of the 10 × 10 planar mass matrix). Inputs: the node function's without ``qdd``
     (q, qd, activation, excitation, actuator_control, normalized_tendon_force,
-    normalized_tendon_force_derivative); output ``qdd`` (n_coordinates,).
+    normalized_tendon_force_derivative, and ``design`` for a designed model); output ``qdd``
+    (n_coordinates,).
     """
     key = f"forward_dynamics:{path_smoothing}:{tendon}"
 
@@ -258,14 +268,18 @@ def forward_dynamics_function(model: Model, *, path_smoothing: float | None = No
         accelerations = solve_for_accelerations(residual, qdd)
         inputs = symbols[:2] + symbols[3:]
         return casadi.Function("forward_dynamics", inputs, [accelerations],
-                               [node.name_in(i) for i in (0, 1, 3, 4, 5, 6, 7)], ["qdd"])
+                               [node.name_in(i) for i in range(node.n_in()) if i != 2],
+                               ["qdd"])
     return cached(model, key, build)
 
 
 def centre_of_mass_function(model: Model) -> casadi.Function:
-    """``casadi.Function`` q → model centre of mass (3,) in ground, m."""
+    """``casadi.Function`` q (and ``design`` for a designed model) → model centre of mass
+    (3,) in ground, m."""
     def build():
         s = symbolic(model)
-        total = sum(model.body(b).mass * s.com[b] for b in model.body_names) / model.total_mass
-        return casadi.Function("centre_of_mass", [s.q], [total], ["q"], ["com"])
+        total = sum(model.body(b).mass * s.com[b] for b in model.body_names) / total_mass(model)
+        extra, extra_names = design_inputs(model)
+        return casadi.Function("centre_of_mass", [s.q, *extra], [total], ["q", *extra_names],
+                               ["com"])
     return cached(model, "centre_of_mass", build)

@@ -39,6 +39,7 @@ import numpy as np
 from staticdyn.errors import DataError
 from staticdyn.model.model import GROUND, ContactGeometry, Model, SmoothSphereHalfSpaceForce
 from staticdyn.model.multibody import body_fixed_xyz, cached, evaluate_frames, symbolic, vee
+from staticdyn.model.parametric import design_inputs, vector
 
 __all__ = ["DEFAULT_PARAMETERS", "contact_bodies", "contact_forces", "contact_forces_function",
            "contact_spheres"]
@@ -105,12 +106,11 @@ def _sphere_geometry(model: Model, force: SmoothSphereHalfSpaceForce
         raise DataError(f"{where}: sphere {sphere.name!r} has no radius")
     radius = float(sphere.radius)
     sphere_rotation, sphere_origin = _frame(model, sphere.frame)
-    centre = sphere_origin + casadi.mtimes(sphere_rotation, SX(np.asarray(sphere.location)))
+    centre = sphere_origin + casadi.mtimes(sphere_rotation, vector(sphere.location))
     half_rotation, half_origin = _frame(model, half_space.frame)
     frame_rotation = body_fixed_xyz(half_space.orientation)
     normal = casadi.mtimes(half_rotation, SX(frame_rotation[:, 0]))  # x axis of the half-space
-    plane_origin = half_origin + casadi.mtimes(half_rotation,
-                                               SX(np.asarray(half_space.location)))
+    plane_origin = half_origin + casadi.mtimes(half_rotation, vector(half_space.location))
     indentation = casadi.dot(centre - plane_origin, normal) + radius  # δ along n
     return centre, normal, indentation, radius, sphere, half_space
 
@@ -169,7 +169,8 @@ def contact_forces_function(model: Model) -> tuple[casadi.Function, tuple[str, .
     function : ``casadi.Function`` (q (n,) rad or m, qd (n,) rad/s or m/s) →
         ``force`` (3 k,) N, the force on each sphere's body, in ground;
         ``point`` (3 k,) m, where each force acts, in ground.
-        Forces in :attr:`Model.contact_forces` order (k of them), xyz per force.
+        Forces in :attr:`Model.contact_forces` order (k of them), xyz per force. A designed
+        model's function takes ``design`` (n_design,) last.
     bodies : (k,) the body each force acts on; pass as
         ``inverse_dynamics_function(model, load_bodies=bodies)`` with ``torque`` = 0.
 
@@ -186,8 +187,9 @@ def contact_forces_function(model: Model) -> tuple[casadi.Function, tuple[str, .
             points.append(point)
         force = casadi.vertcat(*forces) if forces else SX(0, 1)
         point = casadi.vertcat(*points) if points else SX(0, 1)
-        return casadi.Function("contact_forces", [s.q, s.qd], [force, point],
-                               ["q", "qd"], ["force", "point"])
+        extra, extra_names = design_inputs(model)
+        return casadi.Function("contact_forces", [s.q, s.qd, *extra], [force, point],
+                               ["q", "qd", *extra_names], ["force", "point"])
     return cached(model, "contact_forces", build), contact_bodies(model)
 
 
@@ -235,11 +237,12 @@ def contact_spheres(model: Model, q: Any) -> dict[str, Any]:
             centre, _, indentation, *_ = _sphere_geometry(model, contact)
             centres.append(centre)
             indentations.append(indentation)
+        extra, extra_names = design_inputs(model)
         return casadi.Function(
-            "contact_spheres", [s.q],
+            "contact_spheres", [s.q, *extra],
             [casadi.vertcat(*centres) if centres else SX(0, 1),
              casadi.vertcat(*indentations) if indentations else SX(0, 1)],
-            ["q"], ["centre", "indentation"])
+            ["q", *extra_names], ["centre", "indentation"])
 
     function = cached(model, "contact_spheres", build)
     bodies = contact_bodies(model)

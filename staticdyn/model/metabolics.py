@@ -91,6 +91,7 @@ import numpy as np
 
 from staticdyn.model.activation import elementwise
 from staticdyn.model.model import Model
+from staticdyn.model.parametric import design_inputs, is_symbolic, muscle_values, total_mass
 
 __all__ = [
     "UmbergerAndersonSettings",
@@ -131,6 +132,8 @@ def muscle_mass(max_isometric_force: Any, optimal_fiber_length: Any,
     specific_tension : σ, Pa.
     density : ρ, kg/m³.
     """
+    if is_symbolic(max_isometric_force) or is_symbolic(optimal_fiber_length):
+        return max_isometric_force / specific_tension * density * optimal_fiber_length
     return np.asarray(max_isometric_force) / specific_tension * density * np.asarray(
         optimal_fiber_length)
 
@@ -167,6 +170,8 @@ class MetabolicMuscleParameters:
             value = getattr(self, item.name)
             if value is None:
                 value = defaults[item.name]
+            if is_symbolic(value):  # a designed model's (n,) SX of its design parameters
+                continue
             array = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
             object.__setattr__(self, item.name, array)
 
@@ -176,8 +181,8 @@ class MetabolicMuscleParameters:
                    density: float = MUSCLE_DENSITY) -> MetabolicMuscleParameters:
         """Parameters of every muscle of ``model`` with OpenSim's defaults (mass from
         specific tension and density, as ``Bhargava2004SmoothedMuscleMetabolics::addMuscle``)."""
-        force = np.array([m.max_isometric_force for m in model.muscles])
-        length = np.array([m.optimal_fiber_length for m in model.muscles])
+        force = muscle_values(model, "max_isometric_force")
+        length = muscle_values(model, "optimal_fiber_length")
         velocity = np.array([float(m.parameters.get("max_contraction_velocity", 10.0))
                              for m in model.muscles])
         mass = muscle_mass(force, length, np.asarray(specific_tension, dtype=float), density)
@@ -583,6 +588,9 @@ def metabolic_rate_function(
     settings : the matching settings dataclass (defaults if None).
     muscles : per-muscle parameters (``MetabolicMuscleParameters.from_model(model)`` if None).
     body_mass : kg for the basal rate (``model.total_mass`` if None).
+
+    A designed model's function (muscle masses and body mass expressions of its design
+    parameters) takes ``design`` (n_design,) last.
     """
     defaults = {"bhargava2004": Bhargava2004Settings, "umberger2003": Umberger2003Settings,
                 "umberger_anderson": UmbergerAndersonSettings}
@@ -603,9 +611,11 @@ def metabolic_rate_function(
     else:
         rates = umberger_anderson_rates(u, a, lengths, velocity, active, passive, fl,
                                    settings=settings, **muscles.umberger_arguments())
-    mass = model.total_mass if body_mass is None else body_mass
+    mass = total_mass(model) if body_mass is None else body_mass
     basal = basal_rate(mass, settings.basal_coefficient, settings.basal_exponent)
     per_muscle = rates["total"]
     total = basal + casadi.sum1(per_muscle)
-    return casadi.Function(f"metabolic_rate_{kind}", symbols, [total, per_muscle, casadi.SX(basal)],
-                           names, ["total", "muscle_rates", "basal"])
+    extra, extra_names = design_inputs(model)
+    return casadi.Function(f"metabolic_rate_{kind}", [*symbols, *extra],
+                           [total, per_muscle, casadi.SX(basal)],
+                           [*names, *extra_names], ["total", "muscle_rates", "basal"])

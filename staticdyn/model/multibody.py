@@ -6,6 +6,10 @@ points in ground, and gravity), joint reaction loads, and the mass matrix. Every
 built once per model (cached) as a ``casadi.Function`` of SX expressions; evaluate over many
 frames with :func:`evaluate_frames` (``Function.map``).
 
+A designed model's numbers (frame translations, masses, centres of mass, inertias) may be SX
+expressions of design parameters (:mod:`staticdyn.model.parametric`); its functions then take
+them as a last input ``design``.
+
 Conventions (as OpenSim/Simbody): a joint connects its parent frame F (an offset frame on the
 parent body) to its child frame M (an offset frame on the child body); ``X_FM(q)`` is the joint
 transform. CustomJoint rotations are applied in sequence about body-fixed axes, translations are
@@ -25,6 +29,14 @@ from staticdyn.model.evaluation import evaluate_frames as evaluate_frames  # re-
 from staticdyn.model.evaluation import register
 from staticdyn.model.functions import evaluate
 from staticdyn.model.model import GROUND, Joint, Model
+from staticdyn.model.parametric import (
+    design_arguments,
+    design_inputs,
+    inertia_tensor,
+    is_designed,
+    total_mass,
+    vector,
+)
 
 SX = casadi.SX
 
@@ -248,7 +260,7 @@ def build_symbolic(model: Model) -> Symbolic:
         frame, child = joint.parent_frame, joint.child_frame
         parent_rotation = rotation[frame.parent]
         origin_f = origin[frame.parent] + casadi.mtimes(parent_rotation,
-                                                        SX(np.asarray(frame.translation)))
+                                                        vector(frame.translation))
         offset_f, offset_b = _z_offset(frame.orientation), _z_offset(child.orientation)
         angle_f = angle_m = angle_b = None
         if angle[frame.parent] is not None and offset_f is not None:
@@ -269,12 +281,12 @@ def build_symbolic(model: Model) -> Symbolic:
             rotation_b = _rotation_about_z(angle_b)
         else:
             rotation_b = casadi.mtimes(rotation_m, SX(body_fixed_xyz(child.orientation)).T)
-        origin_b = origin_m - casadi.mtimes(rotation_b, SX(np.asarray(child.translation)))
+        origin_b = origin_m - casadi.mtimes(rotation_b, vector(child.translation))
         body = model.body(joint.child_body)
         angle[body.name] = angle_b
         rotation[body.name] = rotation_b
         origin[body.name] = origin_b
-        com[body.name] = origin_b + casadi.mtimes(rotation_b, SX(np.asarray(body.mass_center)))
+        com[body.name] = origin_b + casadi.mtimes(rotation_b, vector(body.mass_center))
         joint_origin[joint.name] = origin_m
         joint_frame[joint.name] = (rotation_f, casadi.mtimes(rotation_f, position_fm))
         indices = [index[c.name] for c in joint.coordinates]
@@ -314,6 +326,7 @@ def cached(model: Model, key: str, build, *, persist: bool = False) -> Any:
         _CACHE[id(model)] = entry
     store = entry[1]
     if key not in store:
+        persist = persist and not is_designed(model)
         store[key] = _persisted(model, key, build) if persist else build()
     return store[key]
 
@@ -346,6 +359,7 @@ def forward_kinematics_function(model: Model) -> casadi.Function:
     """``casadi.Function`` q (n,) → origin (3 nb,), rotation (9 nb,), com (3 nb,), model_com (3,).
 
     Bodies in :attr:`Model.body_names` order; rotations flattened row by row (R00, R01, ...).
+    A designed model's function takes ``design`` (n_design,) too.
     """
     def build():
         s = symbolic(model)
@@ -353,9 +367,11 @@ def forward_kinematics_function(model: Model) -> casadi.Function:
         origin = casadi.vertcat(*[s.origin[b] for b in names])
         rotation = casadi.vertcat(*[casadi.reshape(s.rotation[b].T, 9, 1) for b in names])
         com = casadi.vertcat(*[s.com[b] for b in names])
-        total = sum(model.body(b).mass * s.com[b] for b in names) / model.total_mass
-        return casadi.Function("forward_kinematics", [s.q], [origin, rotation, com, total],
-                               ["q"], ["origin", "rotation", "com", "model_com"])
+        total = sum(model.body(b).mass * s.com[b] for b in names) / total_mass(model)
+        extra, extra_names = design_inputs(model)
+        return casadi.Function("forward_kinematics", [s.q, *extra],
+                               [origin, rotation, com, total], ["q", *extra_names],
+                               ["origin", "rotation", "com", "model_com"])
     return cached(model, "forward_kinematics", build, persist=True)
 
 
@@ -378,7 +394,7 @@ def _body_motion(model: Model):
     for joint in model.joints:
         omega_p, alpha_p, velocity_p, acceleration_p = state[joint.parent_frame.parent]
         rotation_p = s.rotation[joint.parent_frame.parent]
-        offset_f = casadi.mtimes(rotation_p, SX(np.asarray(joint.parent_frame.translation)))
+        offset_f = casadi.mtimes(rotation_p, vector(joint.parent_frame.translation))
         velocity_f, acceleration_f = point_motion(omega_p, alpha_p, velocity_p, acceleration_p,
                                                   offset_f)
         rotation_f, offset_m = s.joint_frame[joint.name]
@@ -395,13 +411,13 @@ def _body_motion(model: Model):
                           + casadi.mtimes(rotation_f, linear_rate))
         body = model.body(joint.child_body)
         rotation_b = s.rotation[body.name]
-        offset_b = -casadi.mtimes(rotation_b, SX(np.asarray(joint.child_frame.translation)))
+        offset_b = -casadi.mtimes(rotation_b, vector(joint.child_frame.translation))
         velocity_b, acceleration_b = point_motion(omega, alpha, velocity_m, acceleration_m,
                                                   offset_b)
         state[body.name] = (omega, alpha, velocity_b, acceleration_b)
         com_velocity, com_acceleration = point_motion(
             omega, alpha, velocity_b, acceleration_b,
-            casadi.mtimes(rotation_b, SX(np.asarray(body.mass_center))))
+            casadi.mtimes(rotation_b, vector(body.mass_center)))
         motion[body.name] = (omega, alpha, com_velocity, com_acceleration, velocity_b)
     return {name: motion[name] for name in model.body_names}
 
@@ -413,12 +429,13 @@ def body_velocities_function(model: Model) -> casadi.Function:
         s = symbolic(model)
         motion = cached(model, "body_motion", lambda: _body_motion(model))
         names = model.body_names
+        extra, extra_names = design_inputs(model)
         return casadi.Function(
-            "body_velocities", [s.q, s.qd],
+            "body_velocities", [s.q, s.qd, *extra],
             [casadi.vertcat(*[motion[b][0] for b in names]),
              casadi.vertcat(*[motion[b][4] for b in names]),
              casadi.vertcat(*[motion[b][2] for b in names])],
-            ["q", "qd"], ["angular_velocity", "origin_velocity", "com_velocity"])
+            ["q", "qd", *extra_names], ["angular_velocity", "origin_velocity", "com_velocity"])
     return cached(model, "body_velocities", build)
 
 
@@ -437,7 +454,7 @@ def _newton_euler(model: Model, applied: dict[str, tuple[SX, SX]]):
         body = model.body(name)
         omega, alpha, _, com_acceleration, _ = motion[name]
         rotation = s.rotation[name]
-        inertia = casadi.mtimes([rotation, SX(inertia_matrix(body.inertia)), rotation.T])
+        inertia = casadi.mtimes([rotation, inertia_tensor(body.inertia), rotation.T])
         force = body.mass * (com_acceleration - gravity)
         moment = (casadi.cross(s.com[name], force) + casadi.mtimes(inertia, alpha)
                   + casadi.cross(omega, casadi.mtimes(inertia, omega)))
@@ -487,6 +504,7 @@ def inverse_dynamics_function(model: Model, load_bodies: tuple[str, ...] = ()) -
     -------
     casadi.Function whose output ``tau`` holds, per coordinate, the generalized force (N m or N)
     that produces the motion with gravity and the external loads: OpenSim's inverse dynamics.
+    A designed model's function takes ``design`` (n_design,) last.
     """
     load_bodies = tuple(load_bodies)
 
@@ -504,8 +522,11 @@ def inverse_dynamics_function(model: Model, load_bodies: tuple[str, ...] = ()) -
             applied[body] = (previous[0] + f, previous[1] + casadi.cross(p, f) + t)
         transmitted = _newton_euler(model, applied)
         tau = generalized_forces_from_transmitted(model, transmitted)
-        return casadi.Function("inverse_dynamics", [s.q, s.qd, s.qdd, force, point, torque],
-                               [tau], ["q", "qd", "qdd", "force", "point", "torque"], ["tau"])
+        extra, extra_names = design_inputs(model)
+        return casadi.Function("inverse_dynamics",
+                               [s.q, s.qd, s.qdd, force, point, torque, *extra], [tau],
+                               ["q", "qd", "qdd", "force", "point", "torque", *extra_names],
+                               ["tau"])
     return cached(model, f"inverse_dynamics:{','.join(load_bodies)}", build, persist=True)
 
 
@@ -513,9 +534,12 @@ def mass_matrix_function(model: Model) -> casadi.Function:
     """``casadi.Function`` q (n,) → mass matrix M(q) (n, n), kg m² / kg (∂τ/∂q̈ of RNEA)."""
     def build():
         s = symbolic(model)
-        tau = inverse_dynamics_function(model)(s.q, s.qd, s.qdd, SX(0, 1), SX(0, 1), SX(0, 1))
+        tau = inverse_dynamics_function(model)(s.q, s.qd, s.qdd, SX(0, 1), SX(0, 1), SX(0, 1),
+                                               *design_arguments(model))
         matrix = casadi.jacobian(tau, s.qdd)
         matrix = casadi.substitute(matrix, casadi.vertcat(s.qd, s.qdd),
                                    SX.zeros(2 * model.n_coordinates))
-        return casadi.Function("mass_matrix", [s.q], [matrix], ["q"], ["M"])
+        extra, extra_names = design_inputs(model)
+        return casadi.Function("mass_matrix", [s.q, *extra], [matrix], ["q", *extra_names],
+                               ["M"])
     return cached(model, "mass_matrix", build)

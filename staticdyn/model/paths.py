@@ -17,6 +17,7 @@ from staticdyn.model.evaluation import evaluate_frames
 from staticdyn.model.functions import evaluate
 from staticdyn.model.model import Model, Muscle, PathPoint
 from staticdyn.model.multibody import cached, symbolic
+from staticdyn.model.parametric import design_inputs, vector
 
 SX = casadi.SX
 
@@ -32,7 +33,7 @@ def _point_in_ground(model: Model, point: PathPoint, q_by_name: dict[str, SX]) -
             for function, coordinate in zip(point.functions, point.function_coordinates,
                                             strict=True)])
     else:
-        local = SX(np.asarray(point.location, dtype=float))
+        local = vector(point.location)
     return s.origin[point.body] + casadi.mtimes(s.rotation[point.body], local)
 
 
@@ -87,17 +88,19 @@ def path_function(model: Model, smoothing: float | None = None) -> casadi.Functi
     lengthening_speed (n_muscles,) m/s.
 
     Moment arms are ``-∂l/∂q`` (m for rotational coordinates, dimensionless for translations),
-    as OpenSim's ``Muscle::computeMomentArm``.
+    as OpenSim's ``Muscle::computeMomentArm``. A designed model's function takes ``design``
+    (n_design,) last.
     """
     def build():
         s = symbolic(model)
         lengths = casadi.vertcat(*[muscle_tendon_length_expression(model, m, smoothing)
                                    for m in model.muscles]) if model.muscles else SX(0, 1)
         jacobian = casadi.jacobian(lengths, s.q)
+        extra, extra_names = design_inputs(model)
         return casadi.Function(
-            "muscle_paths", [s.q, s.qd],
+            "muscle_paths", [s.q, s.qd, *extra],
             [lengths, -jacobian, casadi.mtimes(jacobian, s.qd)],
-            ["q", "qd"], ["length", "moment_arms", "lengthening_speed"])
+            ["q", "qd", *extra_names], ["length", "moment_arms", "lengthening_speed"])
     return cached(model, f"paths:{smoothing}", build, persist=True)
 
 

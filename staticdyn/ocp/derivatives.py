@@ -82,17 +82,19 @@ class NodeFunction:
         pieces = (v[:n_x], v[n_x: n_x + n_u], v[n_x + n_u: n_x + n_u + n_p], v[-1])
         outputs, given = [], []
         for function, jacobian in zip(self.functions, self.jacobians, strict=True):
-            arguments = [casadi.reshape(piece, *function.size_in(i)) if function.numel_in(i)
-                         else kind(*function.size_in(i)) for i, piece in enumerate(pieces)]
+            arguments = [casadi.reshape(piece[:function.numel_in(i)], *function.size_in(i))
+                         if function.numel_in(i) else kind(*function.size_in(i))
+                         for i, piece in enumerate(pieces)]
             outputs.append(casadi.vec(function.call(arguments)[0]))
             if jacobian is None or kind is not casadi.SX:
                 given.append(None)
                 continue
-            arguments = [piece if jacobian.numel_in(i) else kind(*jacobian.size_in(i))
-                         for i, piece in enumerate(pieces)]
+            arguments = [piece[:jacobian.numel_in(i)] if jacobian.numel_in(i)
+                         else kind(*jacobian.size_in(i)) for i, piece in enumerate(pieces)]
             block = jacobian.call(arguments)[0]
-            if not jacobian.numel_in(2):  # no parameter input: zero parameter columns
-                block = casadi.horzcat(block[:, :n_x + n_u], kind(block.size1(), n_p),
+            k = jacobian.numel_in(2)
+            if k < n_p:  # the first k parameters only: zero columns for the others
+                block = casadi.horzcat(block[:, :n_x + n_u + k], kind(block.size1(), n_p - k),
                                        block[:, -1])
             given.append(block)
         self._outputs, self._given = outputs, given

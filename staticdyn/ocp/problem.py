@@ -18,7 +18,9 @@ Conventions shared by every function in a problem (all are :class:`casadi.Functi
 
 A function whose ``p`` input has no elements may be used in a problem with parameters; it is
 called with an empty ``p`` (so helpers such as :func:`symmetry_constraint` need not know the
-parameters).
+parameters). One whose ``p`` has k < n_parameters elements is called with the first k
+parameters (so a model's design parameters, first in ``p``, reach the model functions, and a
+problem may append its own parameters after them).
 """
 
 from __future__ import annotations
@@ -117,7 +119,7 @@ def _check_function(function: object, owner: str, input_sizes: Sequence[tuple[st
                          f"inputs, expected {len(input_sizes)} ({names})")
     for index, (name, size) in enumerate(input_sizes):
         actual = function.numel_in(index)
-        if actual != size and not (name == "p" and actual == 0):
+        if actual != size and not (name == "p" and actual < size):
             raise ValueError(f"{owner}: input {index} ({name}) of {function.name()!r} has "
                              f"{actual} elements, expected {size}")
         if function.size2_in(index) > 1:
@@ -439,7 +441,7 @@ class OptimalControlProblem:
         if self.dynamics_jacobian is not None:
             jacobian = self.dynamics_jacobian
             _check_function(jacobian, f"{owner}, dynamics_jacobian", node_inputs)
-            if jacobian.numel_in(2) == 0 and self.dynamics.numel_in(2) > 0:
+            if jacobian.numel_in(2) < self.dynamics.numel_in(2):
                 raise ValueError(f"{owner}: dynamics_jacobian takes no parameters but the "
                                  "dynamics do; it must differentiate with respect to them")
             expected = (n_x, n_x + n_u + jacobian.numel_in(2) + 1)

@@ -123,8 +123,12 @@ def decision_parts(problem: OptimalControlProblem, grid: np.ndarray, w, kind) ->
 
 
 def parameter_argument(function: casadi.Function, index: int, parameters, kind):
-    if function.numel_in(index) == 0:
+    """The ``p`` argument of ``function``: empty, the first k parameters, or all of them."""
+    size = function.numel_in(index)
+    if size == 0:
         return kind(*function.size_in(index))
+    if size < parameters.numel():
+        return parameters[:size]
     return parameters
 
 
