@@ -7,27 +7,36 @@ skeletal dynamics, ``/jointset/<joint>/<coordinate>/acceleration``.
 
 The pieces (goals, symmetry pairs, references) are small functions; the named problems of
 :mod:`staticdyn.gait.problems` assemble them.
+
+The layout (names, variables, design parameters) is :mod:`staticdyn.gait.layout`,
+re-exported here. With a design every function of (x, u, p, t) built here takes p (n_design,)
+and passes it to the model functions.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import casadi
 import numpy as np
 
+from staticdyn.gait.layout import (  # re-exported: the layout was part of this module
+    SKELETAL_DYNAMICS as SKELETAL_DYNAMICS,
+)
+from staticdyn.gait.layout import GaitLayout as GaitLayout
+from staticdyn.gait.layout import coordinate_paths as coordinate_paths
+from staticdyn.gait.layout import design_variables as design_variables
+from staticdyn.gait.layout import design_volume_constraint as design_volume_constraint
+from staticdyn.gait.layout import gait_variables as gait_variables
 from staticdyn.gait.mirror import Mirror, mirror_name
 from staticdyn.gait.musculoskeletal import (
     centre_of_mass_function,
-    forward_dynamics_function,
     node_function,
     solve_for_accelerations,
 )
 from staticdyn.model.activation import activation_dynamics_function
 from staticdyn.model.model import Model
+from staticdyn.model.parametric import total_mass
 from staticdyn.ocp.problem import (
     EndpointConstraint,
     EndpointFunction,
@@ -41,168 +50,12 @@ SX = casadi.SX
 
 
 # ----------------------------------------------------------------------------------------------
-# names
-# ----------------------------------------------------------------------------------------------
-def coordinate_paths(model: Model, suffix: str) -> list[str]:
-    """``/jointset/<joint>/<coordinate>/<suffix>`` for every coordinate, model order."""
-    return [f"/jointset/{joint.name}/{c.name}/{suffix}" for joint in model.joints
-            for c in joint.coordinates]
-
-
-@dataclass(frozen=True)
-class GaitLayout:
-    """Where each quantity sits in the state and control vectors.
-
-    States: q, q̇ (n_coordinates each), activations (n_muscles), and with compliant tendons
-    the normalized tendon forces (n_muscles). Controls: excitations (n_muscles), actuator
-    controls, q̈ (n_coordinates; implicit skeletal dynamics only), and with compliant tendons
-    the tendon-force derivatives.
-
-    ``skeletal_dynamics``: ``"implicit"`` (q̈ controls and the inverse-dynamics residual as a
-    path constraint, Moco's ``multibody_dynamics_mode`` "implicit") or ``"explicit"`` (q̈ =
-    M⁻¹(τ − b) inside the dynamics, Moco's default "explicit").
-    """
-
-    model: Model
-    state_names: tuple[str, ...]
-    control_names: tuple[str, ...]
-    tendon: str = "rigid"
-    skeletal_dynamics: str = "implicit"
-
-    @property
-    def n_coordinates(self) -> int:
-        """Number of coordinates."""
-        return self.model.n_coordinates
-
-    @property
-    def n_muscles(self) -> int:
-        """Number of muscles."""
-        return self.model.n_muscles
-
-    @property
-    def compliant_tendons(self) -> bool:
-        """Whether tendon forces are states (De Groote 2016 implicit tendon dynamics)."""
-        return self.tendon == "compliant"
-
-    def split_states(self, x):
-        """q, q̇, activation from a state vector."""
-        n, m = self.n_coordinates, self.n_muscles
-        return x[:n], x[n:2 * n], x[2 * n:2 * n + m]
-
-    @property
-    def explicit(self) -> bool:
-        """Whether q̈ follows from forward dynamics (no q̈ controls, no residual constraint)."""
-        return self.skeletal_dynamics == "explicit"
-
-    @property
-    def n_acceleration_controls(self) -> int:
-        """Number of q̈ controls: n_coordinates (implicit) or 0 (explicit)."""
-        return 0 if self.explicit else self.n_coordinates
-
-    def split_controls(self, u):
-        """excitation, actuator controls, q̈ controls ((0,) with explicit dynamics)."""
-        m, k = self.n_muscles, len(self.model.actuators)
-        return u[:m], u[m:m + k], u[m + k:m + k + self.n_acceleration_controls]
-
-    def tendon_forces(self, x):
-        """Normalized tendon forces F̃_T (n_muscles,), or (0,) with rigid tendons."""
-        start = 2 * self.n_coordinates + self.n_muscles
-        return x[start:start + (self.n_muscles if self.compliant_tendons else 0)]
-
-    def tendon_force_derivatives(self, u):
-        """dF̃_T/dt (n_muscles,), or (0,) with rigid tendons."""
-        start = self.n_muscles + len(self.model.actuators) + self.n_acceleration_controls
-        return u[start:start + (self.n_muscles if self.compliant_tendons else 0)]
-
-    def accelerations(self, x, u):
-        """q̈: the controls (implicit) or the forward dynamics of (x, u) (explicit)."""
-        excitation, control, qdd = self.split_controls(u)
-        if not self.explicit:
-            return qdd
-        q, qd, a = self.split_states(x)
-        forward = forward_dynamics_function(self.model, tendon=self.tendon)
-        return forward(q, qd, a, excitation, control, self.tendon_forces(x),
-                       self.tendon_force_derivatives(u))
-
-    def node_arguments(self, x, u):
-        """The node function's inputs (q, q̇, q̈, a, e, actuator controls, F̃_T, dF̃_T/dt)."""
-        q, qd, a = self.split_states(x)
-        excitation, control, _ = self.split_controls(u)
-        return (q, qd, self.accelerations(x, u), a, excitation, control,
-                self.tendon_forces(x), self.tendon_force_derivatives(u))
-
-
-SKELETAL_DYNAMICS = ("implicit", "explicit")
-
-
-def gait_variables(model: Model, coordinate_bounds: dict[str, tuple[float, float]],
-                   speed_bound: float = 50.0, acceleration_bound: float = 1000.0,
-                   tendon: str = "rigid", skeletal_dynamics: str = "implicit",
-                   scale_variables: bool = True):
-    """States and controls of a gait problem with Moco's default bounds.
-
-    Coordinates: ``coordinate_bounds`` (rad or m) or the coordinate range; speeds ±50;
-    activations and excitations in [min_control, max_control] of each muscle; actuator controls
-    in their control bounds; accelerations ±``acceleration_bound`` (controls with
-    ``skeletal_dynamics="implicit"``, none with ``"explicit"``). With
-    ``tendon="compliant"``, normalized tendon forces in [0, 5] and their derivatives in
-    [-50, 50] 1/s (Moco's DeGrooteFregly2016Muscle bounds, ``/forceset/<muscle>/
-    normalized_tendon_force`` and ``.../implicitderiv_normalized_tendon_force``).
-
-    Variables are scaled (coordinates by their bound, speeds by 5, accelerations by 50,
-    actuator controls by their bound, tendon-force derivatives by 10) unless
-    ``scale_variables`` is False (all scales 1, as Moco's default
-    ``scale_variables_using_bounds`` false).
-    """
-    if skeletal_dynamics not in SKELETAL_DYNAMICS:
-        raise ValueError(f"skeletal_dynamics must be one of {SKELETAL_DYNAMICS}, not "
-                         f"{skeletal_dynamics!r}")
-    states, controls = [], []
-    values = coordinate_paths(model, "value")
-    for path, coordinate in zip(values, model.coordinates, strict=True):
-        low, high = coordinate_bounds.get(coordinate.name, coordinate.range)
-        scale = max(abs(low), abs(high), 0.1) if math.isfinite(low) and math.isfinite(high) \
-            else 1.0
-        states.append(Variable(path, low, high, scale=scale))
-    for path in coordinate_paths(model, "speed"):
-        states.append(Variable(path, -speed_bound, speed_bound, scale=5.0))
-    for muscle in model.muscles:
-        states.append(Variable(f"/forceset/{muscle.name}/activation", muscle.min_control,
-                               muscle.max_control))
-    if tendon == "compliant":
-        for muscle in model.muscles:
-            states.append(Variable(f"/forceset/{muscle.name}/normalized_tendon_force", 0.0, 5.0))
-    for muscle in model.muscles:
-        controls.append(Variable(f"/forceset/{muscle.name}", muscle.min_control,
-                                 muscle.max_control))
-    for actuator in model.actuators:
-        bound = max(abs(actuator.min_control), abs(actuator.max_control))
-        controls.append(Variable(f"/forceset/{actuator.name}", actuator.min_control,
-                                 actuator.max_control,
-                                 scale=bound if math.isfinite(bound) and bound > 0 else 1.0))
-    for path in coordinate_paths(model, "acceleration") if skeletal_dynamics == "implicit" \
-            else ():
-        controls.append(Variable(path, -acceleration_bound, acceleration_bound, scale=50.0))
-    if tendon == "compliant":
-        for muscle in model.muscles:
-            controls.append(Variable(
-                f"/forceset/{muscle.name}/implicitderiv_normalized_tendon_force", -50.0, 50.0,
-                scale=10.0))
-    if not scale_variables:
-        states = [dataclasses.replace(v, scale=1.0) for v in states]
-        controls = [dataclasses.replace(v, scale=1.0) for v in controls]
-    layout = GaitLayout(model, tuple(v.name for v in states), tuple(v.name for v in controls),
-                        tendon, skeletal_dynamics)
-    return states, controls, layout
-
-
-# ----------------------------------------------------------------------------------------------
 # dynamics and the skeletal residual
 # ----------------------------------------------------------------------------------------------
 def _symbols(layout: GaitLayout):
     x = SX.sym("x", len(layout.state_names))
     u = SX.sym("u", len(layout.control_names))
-    return x, u, SX.sym("p", 0), SX.sym("t")
+    return x, u, SX.sym("p", layout.n_design), SX.sym("t")
 
 
 def _state_derivative(layout: GaitLayout, x, u, qdd, activation: str):
@@ -234,7 +87,7 @@ def gait_dynamics(layout: GaitLayout, activation: str = "de_groote") -> casadi.F
     activation dynamics (the muscles' time constants) or A&P 2001 Eq. 2
     (``"anderson_pandy"``)."""
     x, u, p, t = _symbols(layout)
-    xdot = _state_derivative(layout, x, u, layout.accelerations(x, u), activation)
+    xdot = _state_derivative(layout, x, u, layout.accelerations(x, u, p), activation)
     return casadi.Function("gait_dynamics", [x, u, p, t], [xdot])
 
 
@@ -258,7 +111,7 @@ def gait_dynamics_jacobian(layout: GaitLayout, activation: str = "de_groote"
     qdd = SX.sym("qdd", model.n_coordinates)
     node, _ = node_function(model, metabolics=None, tendon=layout.tendon)
     residual = node(q, qd, qdd, a, excitation, control, layout.tendon_forces(x),
-                    layout.tendon_force_derivatives(u))[0]
+                    layout.tendon_force_derivatives(u), *layout.design_arguments(p))[0]
     accelerations, acceleration_jacobian = solve_for_accelerations(
         residual, qdd, -casadi.jacobian(residual, v, {"allow_reverse": False}))
     xdot = _state_derivative(layout, x, u, qdd, activation)
@@ -274,7 +127,7 @@ def node_outputs(layout: GaitLayout, metabolics: str | None = "bhargava2004"):
     x, u, p, t = _symbols(layout)
     function, node_layout = node_function(model, metabolics=metabolics, tendon=layout.tendon)
     names = function.name_out()
-    values = function(*layout.node_arguments(x, u))
+    values = function(*layout.node_arguments(x, u, p))
     return dict(zip(names, values, strict=True)), (x, u, p, t), node_layout
 
 
@@ -426,7 +279,7 @@ def contact_tracking_goal(layout: GaitLayout, groups: dict[str, Sequence[str]],
     normal = np.asarray(projection_normal, dtype=float)
     normal = normal / np.linalg.norm(normal)
     projector = SX(np.eye(3) - np.outer(normal, normal))
-    weight_n = model.total_mass * float(np.linalg.norm(model.gravity))
+    weight_n = total_mass(model) * float(np.linalg.norm(model.gravity))
     total = SX(0)
     for group, (ref_time, ref_force) in reference.items():
         members = groups[group]
@@ -452,13 +305,15 @@ def centre_of_mass_displacement(layout: GaitLayout) -> EndpointFunction:
     com = centre_of_mass_function(layout.model)
     x0 = SX.sym("x0", len(layout.state_names))
     xf = SX.sym("xf", len(layout.state_names))
-    p, t0, tf = SX.sym("p", 0), SX.sym("t0"), SX.sym("tf")
-    distance = casadi.norm_2(com(xf[:n]) - com(x0[:n]))
+    p, t0, tf = SX.sym("p", layout.n_design), SX.sym("t0"), SX.sym("tf")
+    design = layout.design_arguments(p)
+    distance = casadi.norm_2(com(xf[:n], *design) - com(x0[:n], *design))
     return EndpointFunction("displacement",
                             casadi.Function("displacement", [x0, xf, p, t0, tf], [distance]))
 
 
-def displacement_parameter(layout: GaitLayout, index: int = 0, name: str = "displacement"
+def displacement_parameter(layout: GaitLayout, index: int | None = None,
+                           name: str = "displacement"
                            ) -> tuple[Variable, EndpointConstraint, EndpointFunction]:
     """The centre-of-mass displacement as a static parameter of the problem.
 
@@ -467,9 +322,11 @@ def displacement_parameter(layout: GaitLayout, index: int = 0, name: str = "disp
     it, to ``divide_by``. ∫ f dt / p is the same goal as ∫ f dt / |Δr_com| on every feasible
     point, but its Hessian couples the integrand's node variables with one parameter instead
     of with every coordinate at both endpoints: on moco-2d-metabolics (50 intervals) 66 000
-    instead of 169 000 Lagrangian-Hessian nonzeros. ``index`` is the parameter's position; the
-    problem must have ``index + 1`` parameters.
+    instead of 169 000 Lagrangian-Hessian nonzeros. ``index`` is the parameter's position
+    (default: right after the design parameters, 0 without a design); the problem must have
+    at least ``index + 1`` parameters.
     """
+    index = layout.n_design if index is None else index
     displacement = centre_of_mass_displacement(layout).function
     n_x, n_u = len(layout.state_names), len(layout.control_names)
     x0, xf = SX.sym("x0", n_x), SX.sym("xf", n_x)
@@ -478,15 +335,16 @@ def displacement_parameter(layout: GaitLayout, index: int = 0, name: str = "disp
     constraint = EndpointConstraint(
         f"{name}_definition",
         casadi.Function(f"{name}_definition", [x0, xf, u0, uf, p, t0, tf],
-                        [p[index] - displacement(x0, xf, SX(0, 1), t0, tf)]),
+                        [p[index] - displacement(x0, xf, p[:layout.n_design], t0, tf)]),
         0.0, 0.0, labels=[f"{name} = |r_com(tf) - r_com(t0)|"])
     reader = EndpointFunction(name, casadi.Function(name, [x0, xf, p, t0, tf], [p[index]]))
     return Variable(name, 1e-3, 10.0), constraint, reader
 
 
 def displacement_of(layout: GaitLayout, guess) -> float:
-    """|r_com(tf) − r_com(t0)| (m) of a guess's first and last coordinate rows."""
-    com = centre_of_mass_function(layout.model)
+    """|r_com(tf) − r_com(t0)| (m) of a guess's first and last coordinate rows (with a
+    design, of the guess's design, nominal where it has none)."""
+    com = centre_of_mass_function(layout.numeric_model(layout.design_values_of(guess)))
     names = layout.state_names[:layout.n_coordinates]
     column = {name: k for k, name in enumerate(guess.state_names or layout.state_names)}
     missing = [name for name in names if name not in column]
@@ -508,7 +366,7 @@ def metabolic_goal(layout: GaitLayout, weight: float, kind: str = "bhargava2004"
     outputs, (x, u, p, t), _ = node_outputs(layout, metabolics=kind)
     rate = outputs["metabolic_rate"]
     if divide_by_mass:
-        rate = rate / layout.model.total_mass
+        rate = rate / total_mass(layout.model)  # a design's own body mass
     return IntegralGoal("met", casadi.Function("metabolic_rate", [x, u, p, t], [rate]), weight,
                         divide_by)
 
@@ -519,7 +377,7 @@ def average_speed_constraint(layout: GaitLayout, speed: float) -> EndpointConstr
     n_x, n_u = len(layout.state_names), len(layout.control_names)
     x0, xf = SX.sym("x0", n_x), SX.sym("xf", n_x)
     u0, uf = SX.sym("u0", n_u), SX.sym("uf", n_u)
-    p, t0, tf = SX.sym("p", 0), SX.sym("t0"), SX.sym("tf")
+    p, t0, tf = SX.sym("p", layout.n_design), SX.sym("t0"), SX.sym("tf")
     residual = speed - displacement(x0, xf, p, t0, tf) / (tf - t0)
     return EndpointConstraint("speed", casadi.Function("speed", [x0, xf, u0, uf, p, t0, tf],
                                                         [residual]), 0.0, 0.0,

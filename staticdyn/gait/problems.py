@@ -295,7 +295,7 @@ def with_tendon_force_guess(layout: GaitLayout, guess: Guess) -> Guess:
     F0 (clipped to [0, 5]), and their time derivative (finite differences)."""
     if not layout.compliant_tendons:
         return guess
-    model = layout.model
+    model = layout.numeric_model(layout.design_values_of(guess))  # the guess's design
     names = layout.state_names
     tendon_names = [f"/forceset/{m}/normalized_tendon_force" for m in model.muscle_names]
     if guess.state_names is not None and all(n_ in guess.state_names for n_ in tendon_names):

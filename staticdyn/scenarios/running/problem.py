@@ -37,6 +37,7 @@ from staticdyn.gait.elements import (
     GaitLayout,
     _symbols,
     average_speed_constraint,
+    design_variables,
     displacement_parameter,
     gait_dynamics,
     gait_variables,
@@ -52,7 +53,9 @@ from staticdyn.gait.problems import (
     with_tendon_force_guess,
 )
 from staticdyn.model.builtin import load_model
+from staticdyn.model.design import DesignSpace
 from staticdyn.model.multibody import evaluate_frames, forward_kinematics_function
+from staticdyn.model.parametric import muscle_values, total_mass, vector
 from staticdyn.model.passive import ligament_torques_function
 from staticdyn.ocp.problem import (
     EndpointFunction,
@@ -122,11 +125,19 @@ def running_musculoskeletal_model(spec: RunningSpec):
     return model
 
 
-def build_running_model(spec: RunningSpec | None = None) -> RunningModel:
-    """The running model of ``spec``: variables, bounds and the criteria's integrands."""
+def build_running_model(spec: RunningSpec | None = None,
+                        design: DesignSpace | None = None) -> RunningModel:
+    """The running model of ``spec``: variables, bounds and the criteria's integrands.
+
+    ``design``: design parameters of the model (:class:`staticdyn.model.design.DesignSpace`
+    of :func:`running_musculoskeletal_model`'s model), free in the problems of
+    :func:`running_problem` (the first static parameters, ``/design/<name>``); the layout's
+    model is then the designed model (``running.layout.designed``).
+    """
     spec = spec or RunningSpec()
     model = running_musculoskeletal_model(spec)
-    states, controls, layout = gait_variables(model, spec.coordinate_bounds(), tendon=spec.tendon)
+    states, controls, layout = gait_variables(model, spec.coordinate_bounds(), tendon=spec.tendon,
+                                              design=design)
     states = list(states)
     controls = list(controls)
     for k, variable in enumerate(states):
@@ -144,7 +155,8 @@ def build_running_model(spec: RunningSpec | None = None) -> RunningModel:
 def criterion_integrands(layout: GaitLayout, spec: RunningSpec) -> dict[str, casadi.Function]:
     """Per-time integrands of the three criteria, (x, u, p, t) → scalar:
 
-    ``mincot``: Σ_m Ė_m + standing_rate · m (W; divide its integral by m Δx);
+    ``mincot``: Σ_m Ė_m + standing_rate · m (W; divide its integral by m Δx; with a design,
+    m is the design's own body mass);
     ``minact``: Σ a² (divide its integral by 2 t_step = t_stride);
     ``minstress``: Σ (σ F/F_max)² in MPa² (divide by t_stride).
     """
@@ -153,10 +165,11 @@ def criterion_integrands(layout: GaitLayout, spec: RunningSpec) -> dict[str, cas
     model = layout.model
     outputs, (x, u, p, t), _ = node_outputs(layout, metabolics=spec.metabolics)
     # the node function's rate includes the metabolic model's basal 1.2 W/kg: replaced
-    muscles = outputs["metabolic_rate"] - basal_rate(model.total_mass)
-    gross = muscles + spec.standing_rate * model.total_mass
+    mass = total_mass(model)
+    muscles = outputs["metabolic_rate"] - basal_rate(mass)
+    gross = muscles + spec.standing_rate * mass
     _, _, a = layout.split_states(x)
-    f0 = SX(np.array([mu.max_isometric_force for mu in model.muscles]))
+    f0 = vector(list(muscle_values(model, "max_isometric_force")))
     stress = spec.specific_tension * 1e-6 * outputs["muscle_force"] / f0  # MPa
     return {"mincot": casadi.Function("mincot_rate", [x, u, p, t], [gross]),
             "minact": casadi.Function("minact_rate", [x, u, p, t], [casadi.sumsqr(a)]),
@@ -169,13 +182,14 @@ def _trapezoid(time: np.ndarray, values: np.ndarray) -> float:
 
 
 def criterion_values(running: RunningModel, time: np.ndarray, states: np.ndarray,
-                     controls: np.ndarray, *, weights: np.ndarray | None = None
-                     ) -> dict[str, float]:
+                     controls: np.ndarray, *, weights: np.ndarray | None = None,
+                     design_values: np.ndarray | None = None) -> dict[str, float]:
     """OC1-OC3 (unscaled) and ε_pas of a step given at ``time`` (n,) with ``states`` (n,
     n_states) and ``controls`` (n, n_controls) in the layout's order.
 
     The integrals are Σ_k w_k f(t_k): trapezoidal by default, or the given quadrature
-    ``weights`` (n,), e.g. Hermite-Simpson's for a solution's grid (s).
+    ``weights`` (n,), e.g. Hermite-Simpson's for a solution's grid (s). With a design, at
+    ``design_values`` (n_design,; the nominal design if None).
 
     Returns
     -------
@@ -183,7 +197,9 @@ def criterion_values(running: RunningModel, time: np.ndarray, states: np.ndarray
      "minstress": MPa², "passive": N² m² s, "energy": J, "displacement": m}
     """
     layout, _spec = running.layout, running.spec
-    model = layout.model
+    if layout.designed is not None and design_values is None:
+        design_values = layout.designed.space.nominal
+    model = layout.numeric_model(design_values)
     time = np.asarray(time, dtype=float)
     n = layout.n_coordinates
 
@@ -192,8 +208,9 @@ def criterion_values(running: RunningModel, time: np.ndarray, states: np.ndarray
             return _trapezoid(time, values)
         return float(np.dot(weights, values))
 
-    zeros_p = np.zeros((time.size, 0))
-    rates = {name: evaluate_frames(f, states, controls, zeros_p, time[:, None])[0][:, 0]
+    frames_p = np.zeros((time.size, 0)) if design_values is None else \
+        np.tile(np.asarray(design_values, dtype=float), (time.size, 1))
+    rates = {name: evaluate_frames(f, states, controls, frames_p, time[:, None])[0][:, 0]
              for name, f in running.integrands.items()}
     from staticdyn.gait.musculoskeletal import centre_of_mass_function
 
@@ -236,12 +253,16 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
     parameter, definition, displacement = displacement_parameter(layout)
     stride_time = _duration_times(2.0, len(states))
     integrand = running.integrands[criterion]
-    if criterion == "mincot":
+    x, u, p, t = _symbols(layout)
+    if criterion == "mincot" and layout.designed is not None:  # per kg of the design's mass
+        integrand = casadi.Function("mincot_rate_per_kg", [x, u, p, t],
+                                    [integrand(x, u, p, t) / total_mass(model)])
+        goal = IntegralGoal("criterion", integrand, 1.0 / scale, displacement)
+    elif criterion == "mincot":
         goal = IntegralGoal("criterion", integrand, 1.0 / (scale * model.total_mass),
                             displacement)
     else:
         goal = IntegralGoal("criterion", integrand, 1.0 / scale, stride_time)
-    x, u, p, t = _symbols(layout)
     q, qd, _ = layout.split_states(x)
     excitation, actuator, qdd = layout.split_controls(u)
     passive_goal = IntegralGoal("passive", casadi.Function(
@@ -266,12 +287,13 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         control_names=[c for c in layout.control_names
                        if c not in _derivative_controls(layout)],
         free_states=[pelvis_tx, LUMBAR] if spec.lock_lumbar else [pelvis_tx])
+    design = dict(zip(layout.design_names, layout.design_values_of(guess), strict=True))
     guess = with_tendon_force_guess(layout, guess)
-    guess = _with_parameters(guess, {"displacement": spec.speed * (guess.time[-1]
-                                                                   - guess.time[0])})
+    guess = _with_parameters(guess, {**design, "displacement": spec.speed * (guess.time[-1]
+                                                                             - guess.time[0])})
     problem = OptimalControlProblem(
         name=name or f"running-{criterion}", states=states, controls=controls,
-        parameters=[parameter], dynamics=gait_dynamics(layout),
+        parameters=[*design_variables(layout), parameter], dynamics=gait_dynamics(layout),
         path_constraints=(skeletal_residual(layout, ligaments=running.passive),
                           *((tendon_equilibrium(layout),) if layout.compliant_tendons else ())),
         goals=tuple(goals),
@@ -351,7 +373,7 @@ def synthetic_guess(running: RunningModel, n_times: int = 101, *,
     accelerations by differentiating the periodic pattern; activations and excitations
     ``activation``."""
     spec, layout = running.spec, running.layout
-    model = layout.model
+    model = layout.numeric_model()  # the nominal design, with one
     n, m = model.n_coordinates, model.n_muscles
     step = spec.step_time
     time = np.linspace(0.0, step, n_times)
