@@ -36,7 +36,6 @@ from staticdyn.gait.musculoskeletal import (
 )
 from staticdyn.model.activation import activation_dynamics_function
 from staticdyn.model.model import Model
-from staticdyn.model.parametric import total_mass
 from staticdyn.ocp.problem import (
     EndpointConstraint,
     EndpointFunction,
@@ -279,7 +278,7 @@ def contact_tracking_goal(layout: GaitLayout, groups: dict[str, Sequence[str]],
     normal = np.asarray(projection_normal, dtype=float)
     normal = normal / np.linalg.norm(normal)
     projector = SX(np.eye(3) - np.outer(normal, normal))
-    weight_n = total_mass(model) * float(np.linalg.norm(model.gravity))
+    weight_n = layout.body_mass(p) * float(np.linalg.norm(model.gravity))
     total = SX(0)
     for group, (ref_time, ref_force) in reference.items():
         members = groups[group]
@@ -366,7 +365,7 @@ def metabolic_goal(layout: GaitLayout, weight: float, kind: str = "bhargava2004"
     outputs, (x, u, p, t), _ = node_outputs(layout, metabolics=kind)
     rate = outputs["metabolic_rate"]
     if divide_by_mass:
-        rate = rate / total_mass(layout.model)  # a design's own body mass
+        rate = rate / layout.body_mass(p)  # a design's own body mass
     return IntegralGoal("met", casadi.Function("metabolic_rate", [x, u, p, t], [rate]), weight,
                         divide_by)
 

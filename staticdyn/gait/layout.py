@@ -89,6 +89,30 @@ class GaitLayout:
         values = self.designed.space.nominal if design_values is None else design_values
         return self.designed.at(values)
 
+    def of_design(self, expression, p):
+        """A designed model's number (an SX of its own design symbols, e.g. a muscle's F0) as
+        an expression of the problem's ``p`` (its first n_design entries); unchanged without a
+        design."""
+        if self.designed is None:
+            return expression
+        return casadi.substitute(expression, self.designed.parameters, p[:self.n_design])
+
+    def body_mass(self, p):
+        """The body mass (kg) of the design ``p[:n_design]``: the model's total mass without a
+        design (a float, as before)."""
+        if self.designed is None:
+            return self.model.total_mass
+        return self.of_design(self.designed.body_mass, p)
+
+    def at(self, design_values) -> GaitLayout:
+        """The plain layout of one design (the same names, :meth:`numeric_model` as the
+        model, no design parameters): to evaluate a solution's outputs numerically, e.g.
+        ``staticdyn.gait.outputs.gait_outputs(layout.at(values), solution)``."""
+        if self.designed is None:
+            return self
+        return dataclasses.replace(self, model=self.numeric_model(design_values),
+                                   designed=None)
+
     def design_values_of(self, guess) -> np.ndarray:
         """A guess's design parameters by name (the nominal design where it has none)."""
         values = self.designed.space.nominal.copy() if self.designed is not None \

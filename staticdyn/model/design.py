@@ -334,7 +334,7 @@ def _generic_lengths(model: Model) -> list[float]:
 # ----------------------------------------------------------------------------------------------
 # public
 # ----------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DesignedModel:
     """A model whose numbers are expressions of design parameters.
 

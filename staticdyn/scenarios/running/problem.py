@@ -55,7 +55,7 @@ from staticdyn.gait.problems import (
 from staticdyn.model.builtin import load_model
 from staticdyn.model.design import DesignSpace
 from staticdyn.model.multibody import evaluate_frames, forward_kinematics_function
-from staticdyn.model.parametric import muscle_values, total_mass, vector
+from staticdyn.model.parametric import muscle_values, vector
 from staticdyn.model.passive import ligament_torques_function
 from staticdyn.ocp.problem import (
     EndpointFunction,
@@ -165,11 +165,11 @@ def criterion_integrands(layout: GaitLayout, spec: RunningSpec) -> dict[str, cas
     model = layout.model
     outputs, (x, u, p, t), _ = node_outputs(layout, metabolics=spec.metabolics)
     # the node function's rate includes the metabolic model's basal 1.2 W/kg: replaced
-    mass = total_mass(model)
+    mass = layout.body_mass(p)
     muscles = outputs["metabolic_rate"] - basal_rate(mass)
     gross = muscles + spec.standing_rate * mass
     _, _, a = layout.split_states(x)
-    f0 = vector(list(muscle_values(model, "max_isometric_force")))
+    f0 = layout.of_design(vector(list(muscle_values(model, "max_isometric_force"))), p)
     stress = spec.specific_tension * 1e-6 * outputs["muscle_force"] / f0  # MPa
     return {"mincot": casadi.Function("mincot_rate", [x, u, p, t], [gross]),
             "minact": casadi.Function("minact_rate", [x, u, p, t], [casadi.sumsqr(a)]),
@@ -256,7 +256,7 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
     x, u, p, t = _symbols(layout)
     if criterion == "mincot" and layout.designed is not None:  # per kg of the design's mass
         integrand = casadi.Function("mincot_rate_per_kg", [x, u, p, t],
-                                    [integrand(x, u, p, t) / total_mass(model)])
+                                    [integrand(x, u, p, t) / layout.body_mass(p)])
         goal = IntegralGoal("criterion", integrand, 1.0 / scale, displacement)
     elif criterion == "mincot":
         goal = IntegralGoal("criterion", integrand, 1.0 / (scale * model.total_mass),
