@@ -102,7 +102,9 @@ def _arguments(name, function, pose):
 
 
 def _outputs(function, arguments):
-    return [np.asarray(value, dtype=float) for value in function(*arguments)]
+    result = function(*arguments)
+    result = result if isinstance(result, list | tuple) else [result]
+    return [np.asarray(value, dtype=float) for value in result]
 
 
 def test_the_design_space_names_groups_and_bounds(generic, space):
@@ -171,16 +173,17 @@ def test_design_derivatives_match_central_finite_differences(designed, design, p
         stacked = casadi.vertcat(*[casadi.vec(o) for o in outputs])
         values = casadi.Function("f", [p], [stacked])
         jacobian = casadi.Function("j", [p], [casadi.jacobian(stacked, p)])
-        value = np.asarray(values(design), dtype=float)
         exact = np.asarray(jacobian(design), dtype=float)
         for i in range(designed.space.size):
             e = np.zeros(designed.space.size)
             e[i] = step
             difference = (np.asarray(values(design + e), float)
                           - np.asarray(values(design - e), float)).ravel() / (2 * step)
-            scale = np.maximum(np.abs(exact[:, i]), 1e-3 * (np.abs(value.ravel()) + 1.0))
+            # truncation ~h² and rounding ~ε|terms|/h (sums of large terms): relative to the
+            # entry and to the column's largest entry
+            column = np.abs(exact[:, i])
             np.testing.assert_array_less(np.abs(difference - exact[:, i]),
-                                         1e-5 * scale + 1e-7,
+                                         1e-5 * column + 1e-6 * column.max() + 1e-9,
                                          err_msg=f"{name}: d/d {designed.space.names[i]}")
         assert np.abs(exact).max() > 0, name
         checked.append(name)
@@ -239,7 +242,7 @@ def test_volume_constraint_and_design_variables_by_hand(generic):
     assert [v.name for v in variables] == [f"/design/{n}" for n in space.names]
     assert layout.n_design == 9 and (variables[0].lower, variables[0].upper) == (1.0, 1.2)
     constraint = design_volume_constraint(layout, 0.05)
-    assert constraint.upper == 0.05
+    assert constraint.upper == (0.05,)
     factors = np.linspace(1.0, 1.2, 9)
     volume = sum(m.max_isometric_force * m.optimal_fiber_length
                  * factors[[g for g, (_, members) in enumerate(space.muscles)
