@@ -293,3 +293,65 @@ def test_opensim_poses_a_scaled_model_as_model_at(generic, tmp_path):
     for k, muscle in enumerate(numeric.muscle_names):
         np.testing.assert_allclose(lengths[muscle].to_numpy(), ours[:, k], atol=1e-9,
                                    err_msg=muscle)
+
+
+def test_the_running_problem_at_the_nominal_design_is_the_generic_problem(generic):
+    """The running problem with PCSA factors free, evaluated at the nominal design: the same
+    dynamics, path constraints, endpoint constraints and weighted goal integrands (MinCoT per
+    kg) as the problem without a design; the design first in p, the displacement after it;
+    a fixed design fixes their bounds; the volume constraint is there."""
+    from staticdyn.scenarios.running.problem import (
+        build_running_model,
+        running_problem,
+        synthetic_guess,
+    )
+
+    spec = RunningSpec()
+    plain = build_running_model(spec)
+    space = DesignSpace.strength(generic)
+    with_design = build_running_model(spec, design=space)
+    guess = synthetic_guess(plain)
+    one = running_problem(plain, "mincot", 2.0, guess, staged=False).problem
+    two = running_problem(with_design, "mincot", 2.0, guess, staged=False).problem
+    assert two.parameter_names == (*(f"/design/{n}" for n in space.names), "displacement")
+    assert "muscle_volume" in [c.name for c in two.endpoint_constraints]
+    k = 40
+    x, u, t = two.guess.states[k], two.guess.controls[k], two.guess.time[k]
+    p1 = np.array([one.guess.parameters[-1]])
+    p2 = np.concatenate([space.nominal, p1])
+
+    def call(function, *arguments):
+        """function(x, u, p, t) or (x0, xf, u0, uf, p, t0, tf) with the p it takes (the first
+        k parameters, as the transcription passes them)."""
+        index = 2 if len(arguments) == 4 else 4
+        arguments = list(arguments)
+        arguments[index] = arguments[index][:function.numel_in(index)]
+        return np.asarray(function(*arguments), dtype=float)
+
+    np.testing.assert_allclose(call(two.dynamics, x, u, p2, t), call(one.dynamics, x, u, p1, t),
+                               rtol=1e-12, atol=1e-12)
+    for a, b in zip(two.path_constraints, one.path_constraints, strict=True):
+        np.testing.assert_allclose(call(a.function, x, u, p2, t), call(b.function, x, u, p1, t),
+                                   rtol=1e-11, atol=1e-9, err_msg=a.name)
+    for a, b in zip(two.goals, one.goals, strict=True):
+        np.testing.assert_allclose(a.weight * call(a.integrand, x, u, p2, t),
+                                   b.weight * call(b.integrand, x, u, p1, t), rtol=1e-12,
+                                   err_msg=a.name)
+    x0, xf = two.guess.states[0], two.guess.states[-1]
+    u0, uf = two.guess.controls[0], two.guess.controls[-1]
+    for a in two.endpoint_constraints:
+        b = next((c for c in one.endpoint_constraints if c.name == a.name), None)
+        if b is None:
+            assert a.name == "muscle_volume"
+            assert call(a.function, x0, xf, u0, uf, p2, 0.0, t).item() == pytest.approx(0.0,
+                                                                                       abs=1e-15)
+            continue
+        np.testing.assert_allclose(call(a.function, x0, xf, u0, uf, p2, 0.0, t),
+                                   call(b.function, x0, xf, u0, uf, p1, 0.0, t),
+                                   rtol=1e-12, atol=1e-12, err_msg=a.name)
+    values = np.linspace(1.0, 1.2, space.size)
+    fixed = running_problem(with_design, "minact", 1.0, guess, staged=False,
+                            design_values=values).problem
+    bounds = [(v.lower, v.upper) for v in fixed.parameters[:space.size]]
+    assert bounds == [(v, v) for v in values]
+    np.testing.assert_allclose(fixed.guess.parameters[:space.size], values)

@@ -259,12 +259,20 @@ def gait_variables(model: Model, coordinate_bounds: dict[str, tuple[float, float
     return states, controls, layout
 
 
-def design_variables(layout: GaitLayout) -> list[Variable]:
+def design_variables(layout: GaitLayout, fixed=None) -> list[Variable]:
     """The design parameters as static parameters ``/design/<name>`` in their bounds (the
-    first n_design of the problem's parameters; none without a design)."""
+    first n_design of the problem's parameters; none without a design), or, with ``fixed``
+    ((n_design,) values), fixed at those values (a design taken from another solve)."""
     if layout.designed is None:
         return []
     space = layout.designed.space
+    if fixed is not None:
+        values = np.asarray(fixed, dtype=float).ravel()
+        if values.size != space.size:
+            raise ValueError(f"design_variables: {values.size} fixed values for "
+                             f"{space.size} design parameters")
+        return [Variable(name, float(v), float(v))
+                for name, v in zip(layout.design_names, values, strict=True)]
     return [Variable(name, float(low), float(high))
             for name, low, high in zip(layout.design_names, space.lower, space.upper,
                                        strict=True)]

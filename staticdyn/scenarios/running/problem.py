@@ -38,6 +38,7 @@ from staticdyn.gait.elements import (
     _symbols,
     average_speed_constraint,
     design_variables,
+    design_volume_constraint,
     displacement_parameter,
     gait_dynamics,
     gait_variables,
@@ -55,7 +56,7 @@ from staticdyn.gait.problems import (
 from staticdyn.model.builtin import load_model
 from staticdyn.model.design import DesignSpace
 from staticdyn.model.multibody import evaluate_frames, forward_kinematics_function
-from staticdyn.model.parametric import muscle_values, vector
+from staticdyn.model.parametric import muscle_values
 from staticdyn.model.passive import ligament_torques_function
 from staticdyn.ocp.problem import (
     EndpointFunction,
@@ -169,7 +170,8 @@ def criterion_integrands(layout: GaitLayout, spec: RunningSpec) -> dict[str, cas
     muscles = outputs["metabolic_rate"] - basal_rate(mass)
     gross = muscles + spec.standing_rate * mass
     _, _, a = layout.split_states(x)
-    f0 = layout.of_design(vector(list(muscle_values(model, "max_isometric_force"))), p)
+    f0 = muscle_values(model, "max_isometric_force")  # (n,) N, an SX of the design with one
+    f0 = layout.of_design(f0 if isinstance(f0, SX) else SX(f0), p)
     stress = spec.specific_tension * 1e-6 * outputs["muscle_force"] / f0  # MPa
     return {"mincot": casadi.Function("mincot_rate", [x, u, p, t], [gross]),
             "minact": casadi.Function("minact_rate", [x, u, p, t], [casadi.sumsqr(a)]),
@@ -234,7 +236,9 @@ def _duration_times(factor: float, n_states: int) -> EndpointFunction:
 
 
 def running_problem(running: RunningModel, criterion: str, scale: float, guess: Guess,
-                    *, name: str | None = None, staged: bool = True) -> GaitProblem:
+                    *, name: str | None = None, staged: bool = True,
+                    design_values: np.ndarray | None = None,
+                    max_volume_increase: float | None = 0.05) -> GaitProblem:
     """The predictive running step minimising ``criterion`` / ``scale`` + 0.001 ε_pas (+ the
     spec's two small regularizations), from ``guess``.
 
@@ -242,6 +246,11 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
     scaled criterion is 1 there. ``staged``: solved after the spec's quasi-Newton stage
     (:attr:`RunningSpec.quasi_newton_stage`; the criteria's solves), else in one solve (the
     common guess's).
+
+    With a design (``build_running_model(spec, design=...)``) the design parameters are free
+    in their bounds, or fixed at ``design_values`` ((n_design,), a design from another solve);
+    with PCSA factors the muscle volume may grow by at most ``max_volume_increase``
+    (``design_volume_constraint``; None: unconstrained).
     """
     if criterion not in CRITERIA:
         raise ValueError(f"criterion must be one of {CRITERIA}, not {criterion!r}")
@@ -287,18 +296,26 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         control_names=[c for c in layout.control_names
                        if c not in _derivative_controls(layout)],
         free_states=[pelvis_tx, LUMBAR] if spec.lock_lumbar else [pelvis_tx])
-    design = dict(zip(layout.design_names, layout.design_values_of(guess), strict=True))
+    start = layout.design_values_of(guess) if design_values is None else \
+        np.asarray(design_values, dtype=float).ravel()
+    design = dict(zip(layout.design_names, start, strict=True))
+    volume = (design_volume_constraint(layout, max_increase=max_volume_increase),) \
+        if layout.designed is not None and layout.designed.space.muscles \
+        and max_volume_increase is not None else ()
     guess = with_tendon_force_guess(layout, guess)
-    guess = _with_parameters(guess, {**design, "displacement": spec.speed * (guess.time[-1]
-                                                                             - guess.time[0])})
+    guess = _with_parameters(replace(guess, parameters=None, parameter_names=None)
+                             if design_values is not None else guess,
+                             {**design, "displacement": spec.speed * (guess.time[-1]
+                                                                      - guess.time[0])})
     problem = OptimalControlProblem(
         name=name or f"running-{criterion}", states=states, controls=controls,
-        parameters=[*design_variables(layout), parameter], dynamics=gait_dynamics(layout),
+        parameters=[*design_variables(layout, design_values), parameter],
+        dynamics=gait_dynamics(layout),
         path_constraints=(skeletal_residual(layout, ligaments=running.passive),
                           *((tendon_equilibrium(layout),) if layout.compliant_tendons else ())),
         goals=tuple(goals),
         endpoint_constraints=(symmetry, average_speed_constraint(layout, spec.speed),
-                              definition),
+                              definition, *volume),
         initial_time=0.0, final_time=spec.step_time_bounds, guess=guess,
         derivative_controls=_derivative_controls(layout))
     description = (f"Miller et al. 2012 running step, {criterion} criterion, "
