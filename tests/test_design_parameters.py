@@ -355,3 +355,64 @@ def test_the_running_problem_at_the_nominal_design_is_the_generic_problem(generi
     bounds = [(v.lower, v.upper) for v in fixed.parameters[:space.size]]
     assert bounds == [(v, v) for v in values]
     np.testing.assert_allclose(fixed.guess.parameters[:space.size], values)
+
+
+@pytest.fixture(scope="module")
+def gait2354():
+    from staticdyn.model.builtin import load_model
+
+    return load_model("subject01_gait2354")
+
+
+def test_custom_joint_translations_scale_with_the_parent(gait2354):
+    """gait2354's knee (a CustomJoint whose translations are functions of the knee angle):
+    with the femur scaled (1.1, 0.9, 1.05) the knee's p_FM is s ∘ p_FM at every angle; the
+    pelvis' translations are degrees of freedom (identity functions) and stay unscaled."""
+    from staticdyn.model.multibody import joint_transform
+
+    s = (1.1, 0.9, 1.05)
+    space = DesignSpace(segments=(("femur", ("femur_r", "femur_l")),
+                                  ("pelvis", ("pelvis",))))
+    numeric = model_at(gait2354, space, [*s, 1.2, 1.2, 1.2])
+    knee, scaled = gait2354.joint_of_body("tibia_r"), numeric.joint_of_body("tibia_r")
+    for angle in np.deg2rad([-100.0, -45.0, -5.0, 0.0]):
+        q = {"knee_angle_r": casadi.SX(angle)}
+        before = np.asarray(casadi.evalf(joint_transform(knee, q)[1])).ravel()
+        after = np.asarray(casadi.evalf(joint_transform(scaled, q)[1])).ravel()
+        np.testing.assert_allclose(after, before * np.array(s), rtol=1e-14, atol=1e-15)
+        assert np.abs(before[:2]).min() > 0  # the knee translates in x and y
+    pelvis = numeric.joint_of_body("pelvis")
+    assert pelvis.transform_axes == gait2354.joint_of_body("pelvis").transform_axes
+
+
+@pytest.mark.opensim
+def test_opensim_poses_a_scaled_gait2354_as_model_at(gait2354, tmp_path):
+    """The 3-D gait2354 with its femurs, tibias and pelvis scaled non-uniformly, exported
+    with write_osim: OpenSim 4.6 puts every body origin where staticdyn does (the knee's
+    scaled translation functions included)."""
+    from opensim_reference import run_opensim, write_sto
+
+    from staticdyn.model.multibody import evaluate_frames
+    from staticdyn.model.osim import write_osim
+
+    space = DesignSpace(segments=(("femur", ("femur_r", "femur_l")),
+                                  ("tibia", ("tibia_r", "tibia_l")), ("pelvis", ("pelvis",))))
+    numeric = model_at(gait2354, space, [1.1, 0.9, 1.05, 0.85, 1.15, 1.0, 1.2, 0.8, 1.1])
+    osim = write_osim(numeric, tmp_path / "scaled.osim")
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-0.4, 0.4, (3, numeric.n_coordinates))
+    for k, c in enumerate(numeric.coordinates):
+        low, high = c.range
+        q[:, k] = np.clip(q[:, k], low, high)
+    sto = write_sto(tmp_path / "q.sto", np.arange(3) * 0.01,
+                    {name: q[:, k] for k, name in enumerate(numeric.coordinate_names)})
+    result = run_opensim({"task": "body_kinematics", "model": str(osim),
+                          "coordinates_sto": str(sto)}, tmp_path / "kinematics")
+    data = np.load(result["outputs"]["body_kinematics"])
+    origin, _, com, _ = evaluate_frames(forward_kinematics_function(numeric), q)
+    for body in numeric.body_names:
+        b, k = list(data["body_names"]).index(body), numeric.body_names.index(body)
+        np.testing.assert_allclose(data["position"][:, b], origin[:, 3 * k:3 * k + 3],
+                                   atol=1e-9, err_msg=body)
+        np.testing.assert_allclose(data["mass_center_position"][:, b], com[:, 3 * k:3 * k + 3],
+                                   atol=1e-9, err_msg=body)

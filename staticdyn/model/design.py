@@ -17,9 +17,10 @@ Scaling rules (``s = (s_x, s_y, s_z)`` of the body whose frame a quantity is exp
   frame's on the child), the body's centre of mass, its path points (fixed and conditional
   locations; moving points' x, y, z functions times s_x, s_y, s_z), its contact spheres'
   centres: r' = s ∘ r. Contact sphere radii are kept. CustomJoint translation functions are
-  in the parent frame: each is multiplied by Σ_i d_i² s_i of the parent body (d the unit
-  axis; s_x for an x axis). Frame orientations, coordinate ranges and the PlanarJoint's
-  translations (coordinates) are not scaled.
+  in the parent frame: each is multiplied by Σ_i |d_i| s_i of the parent body (d the unit
+  axis; s_x for an x axis), except a translation that is a degree of freedom (the identity
+  LinearFunction), as OpenSim's ``SpatialTransform::scale``. Frame orientations, coordinate
+  ranges and the PlanarJoint's translations (coordinates) are not scaled.
 * mass m' = m s_x s_y s_z (a solid of the same density);
 * inertia about the centre of mass as that solid: the second moments J = ∫ r rᵀ dm (J_xx =
   (I_yy + I_zz − I_xx)/2, J_xy = −I_xy, ...) become J'_ij = s_x s_y s_z s_i s_j J_ij, and
@@ -262,9 +263,10 @@ def _scaled_geometry(model: Model, factors: dict[str, tuple[Any, Any, Any]]) -> 
         parent, child = of(joint.parent_body), of(joint.child_body)
         axes = joint.transform_axes
         if parent is not _ONE and joint.kind == "CustomJoint":
-            axes = tuple(axis if index < 3 else dataclasses.replace(
-                axis, function=_multiplied(axis.function, _axis_factor(axis.axis, parent)))
-                for index, axis in enumerate(axes))
+            axes = tuple(axis if index < 3 or _is_degree_of_freedom(axis.function)
+                         else dataclasses.replace(axis, function=_multiplied(
+                             axis.function, _axis_factor(axis.axis, parent)))
+                         for index, axis in enumerate(axes))
         joints.append(dataclasses.replace(
             joint, transform_axes=axes,
             parent_frame=dataclasses.replace(
@@ -282,11 +284,17 @@ def _scaled_geometry(model: Model, factors: dict[str, tuple[Any, Any, Any]]) -> 
 
 
 def _axis_factor(axis: Any, s: tuple[Any, Any, Any]) -> Any:
-    """Σ d_i² s_i of a unit axis d: s_x for an x axis (a CustomJoint translation's factor)."""
-    d = np.asarray(axis, dtype=float)
+    """Σ |d_i| s_i of a unit axis d: s_x for an x axis (a CustomJoint translation's factor,
+    OpenSim's ``SpatialTransform::scale``)."""
+    d = np.abs(np.asarray(axis, dtype=float))
     d = d / np.linalg.norm(d)
-    weights = d**2
-    return sum(float(w) * f for w, f in zip(weights, s, strict=True) if w != 0.0)
+    return sum(float(w) * f for w, f in zip(d, s, strict=True) if w != 0.0)
+
+
+def _is_degree_of_freedom(function: dict[str, Any]) -> bool:
+    """A translation equal to its coordinate (LinearFunction 1, 0): not scaled (OpenSim)."""
+    return function.get("type") == "LinearFunction" and \
+        [float(c) for c in function["coefficients"]] == [1.0, 0.0]
 
 
 def anatomical_lengths(model: Model) -> list[Any]:
