@@ -1,7 +1,7 @@
 """A reduced running solve with the skeleton's design parameters free (issue 16's engine part).
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/design_running.py \
-        [--mesh 15] [--criterion minact] [--out benchmarks/results/design_running.json]
+        [--mesh 15] [--criterion minact] [--design skeleton|strength] [--out FILE]
 
 1. The generic model: ``criterion`` on ``--mesh`` intervals from the running scenario's
    synthetic step (as its common guess, :func:`staticdyn.scenarios.running.solve.common_guess`).
@@ -9,7 +9,9 @@
    (``DesignSpace.skeleton``: 7 groups, 21 parameters; ``build_running_model(spec,
    design=...)``), from that solution at the nominal design (its criterion scaled by its
    value there), once as is and once from the guess multiplied by (1 + 1e-9 ε)
-   (:meth:`Guess.perturbed`, seed 1: does it land on the same optimum?).
+   (:meth:`Guess.perturbed`, seed 1: does it land on the same optimum?). With
+   ``--design strength`` the nine muscle pairs' PCSA factors in [1, 1.2] instead, the muscle
+   volume at most 5 % up (``benchmarks/results/design_running_strength.json``).
 
 Records per solve the status, iterations, objective, max constraint violation, wall and CPU
 seconds, and for the designed solves the design, the body mass and the spread of the two
@@ -58,9 +60,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--mesh", type=int, default=15)
     parser.add_argument("--criterion", default="minact")
-    parser.add_argument("--out", type=Path,
-                        default=ROOT / "benchmarks/results/design_running.json")
+    parser.add_argument("--design", choices=("skeleton", "strength"), default="skeleton")
+    parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
+    suffix = "" if args.design == "skeleton" else "_strength"
+    out = args.out or ROOT / f"benchmarks/results/design_running{suffix}.json"
     spec = RunningSpec()
     load_before = os.getloadavg()
     running = build_running_model(spec)
@@ -70,7 +74,9 @@ def main() -> None:
     rows = {}
     rows["generic"], solution = _solve(gait, args.mesh, spec)
     guess = solution.to_guess()
-    space = DesignSpace.skeleton(running_musculoskeletal_model(spec))
+    model = running_musculoskeletal_model(spec)
+    space = DesignSpace.skeleton(model) if args.design == "skeleton" \
+        else DesignSpace.strength(model)
     designed = build_running_model(spec, design=space)
     scale = _scales(running, guess)[args.criterion]
     for label, start in (("design", guess), ("design-guess-1", guess.perturbed(1e-9, 1))):
@@ -79,6 +85,9 @@ def main() -> None:
         values = np.array([result.parameters[n] for n in designed.layout.design_names])
         rows[label]["design"] = space.table(values)
         rows[label]["body_mass_kg"] = designed.layout.numeric_model(values).total_mass
+        rows[label]["muscle_volume_increase"] = float(
+            designed.layout.designed.function()(values)[1]) \
+            / designed.layout.designed.nominal_muscle_volume - 1.0
     objectives = [rows[k]["objective"] for k in ("design", "design-guess-1")]
     record = {
         "date": datetime.date.today().isoformat(),
@@ -86,14 +95,14 @@ def main() -> None:
                                  capture_output=True, text=True).stdout.strip(),
         "machine": cpu_model(), "cpus": os.cpu_count(),
         "load_before": load_before, "load_after": os.getloadavg(),
-        "mesh_intervals": args.mesh, "criterion": args.criterion,
+        "mesh_intervals": args.mesh, "criterion": args.criterion, "design": args.design,
         "generic_body_mass_kg": running.model.total_mass,
         "design_parameters": len(space.names),
         "objective_spread": (max(objectives) - min(objectives)) / min(objectives),
         "solves": rows,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(record, indent=1) + "\n")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(record, indent=1) + "\n")
     print(json.dumps(record, indent=1))
 
 
