@@ -27,7 +27,7 @@ Scaling rules (``s = (s_x, s_y, s_z)`` of the body whose frame a quantity is exp
   I'_xx = J'_yy + J'_zz, I'_xy = −J'_xy, ...;
 * muscles: optimal fibre length and tendon slack length ∝ the muscle–tendon length at the
   anatomical pose q0 (every coordinate at its default value): l' = l · L_MT(q0, s)/L_MT(q0, 1)
-  (OpenSim's ``Muscle::extendPostScale`` with the ScaleTool's default pose);
+  (as the ``extendPostScale`` of OpenSim's muscle classes, at the ScaleTool's pose);
   F0' = F0 · f_PCSA (F0 = σ PCSA); the muscle mass of the metabolic models is (F0/σ) ρ l_opt
   (:func:`staticdyn.model.metabolics.muscle_mass`), so it follows F0' and l_opt';
 * body mass (for costs per kg): Σ m' (:attr:`DesignedModel.body_mass`); muscle volume
