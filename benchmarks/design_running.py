@@ -9,7 +9,8 @@
    (``DesignSpace.skeleton``: 7 groups, 21 parameters; ``build_running_model(spec,
    design=...)``), from that solution at the nominal design (its criterion scaled by its
    value there), once as is and once from the guess multiplied by (1 + 1e-9 ε)
-   (:meth:`Guess.perturbed`, seed 1: does it land on the same optimum?). With
+   (:meth:`Guess.perturbed`, seed 1: does it land on the same optimum?), and with the
+   design fixed at the nominal one (``design_values``: the optimum the design improves). With
    ``--design strength`` the nine muscle pairs' PCSA factors in [1, 1.2] instead, the muscle
    volume at most 5 % up (``benchmarks/results/design_running_strength.json``).
 
@@ -79,6 +80,9 @@ def main() -> None:
         else DesignSpace.strength(model)
     designed = build_running_model(spec, design=space)
     scale = _scales(running, guess)[args.criterion]
+    fixed = running_problem(designed, args.criterion, scale, guess, staged=False,
+                            design_values=space.nominal)  # the nominal design's optimum
+    rows["nominal-fixed"], _ = _solve(fixed, args.mesh, spec)
     for label, start in (("design", guess), ("design-guess-1", guess.perturbed(1e-9, 1))):
         problem = running_problem(designed, args.criterion, scale, start, staged=False)
         rows[label], result = _solve(problem, args.mesh, spec)
