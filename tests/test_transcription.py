@@ -428,9 +428,13 @@ def _derivative_errors(problem: OptimalControlProblem, mesh: int, method: str,
 
 
 def _toy_with_given_jacobian(parameter_input: bool, free_final_time: bool,
-                             scale: float = 1.0) -> OptimalControlProblem:
+                             scale: float = 1.0, extra_parameter: bool = False
+                             ) -> OptimalControlProblem:
     """Dynamics depending on x, u, t (and p when ``parameter_input``), a given Jacobian
-    (``scale`` ≠ 1 makes it wrong), a parameter, a path constraint, a time-dependent goal."""
+    (``scale`` ≠ 1 makes it wrong), a parameter, a path constraint, a time-dependent goal.
+    With ``extra_parameter`` a second parameter that only an endpoint goal takes: the
+    dynamics, its Jacobian and the path functions take the first parameter only (the first
+    k of the problem's parameters, as a model's design parameters)."""
     sx = casadi.SX
     x, u, t = sx.sym("x", 2), sx.sym("u", 1), sx.sym("t")
     p = sx.sym("p", 1 if parameter_input else 0)
@@ -445,28 +449,38 @@ def _toy_with_given_jacobian(parameter_input: bool, free_final_time: bool,
     path = casadi.Function("path", [x, u, q, t], [x[0] * u[0] + t])
     x0, xf, tf = sx.sym("x0", 2), sx.sym("xf", 2), sx.sym("tf")
     goals = [IntegralGoal("effort", effort)]
+    parameters = [Variable("k", 0.5, 3.0, scale=2.0)]
+    if extra_parameter:
+        both = sx.sym("p", 2)
+        goals.append(EndpointGoal("extra", casadi.Function(
+            "extra", [x0, xf, both, sx.sym("t0"), tf], [(both[1] - xf[1]) ** 2 * both[0]])))
+        parameters.append(Variable("extra", -2.0, 2.0, scale=0.5))
     if free_final_time:
         goals.append(EndpointGoal("terminal", casadi.Function(
             "terminal", [x0, xf, q, sx.sym("t0"), tf], [tf * xf[0] ** 2])))
     return OptimalControlProblem(
         "toy", [Variable("a", -10, 10, 0, 0, scale=3.0), Variable("b", -10, 10, scale=0.5)],
-        [Variable("f", -50, 50, scale=7.0)], [Variable("k", 0.5, 3.0, scale=2.0)], dynamics,
+        [Variable("f", -50, 50, scale=7.0)], parameters, dynamics,
         goals=goals, path_constraints=[PathConstraint("path", path, -100, 100)],
         final_time=(0.5, 3.0) if free_final_time else 1.5, dynamics_jacobian=jacobian,
         guess=Guess(np.array([0.0, 1.0]), np.array([[0.1, 0.2], [0.5, -0.3]]),
-                    np.array([[1.0], [2.0]]), np.array([1.7])))
+                    np.array([[1.0], [2.0]]),
+                    np.array([1.7, 0.3] if extra_parameter else [1.7])))
 
 
 @pytest.mark.parametrize("method", METHODS)
-@pytest.mark.parametrize("parameter_input, free_final_time",
-                         [(True, True), (False, True), (True, False)])
+@pytest.mark.parametrize("parameter_input, free_final_time, extra",
+                         [(True, True, False), (False, True, False), (True, False, False),
+                          (True, True, True), (False, False, True)])
 def test_assembled_derivatives_equal_casadis_with_a_given_dynamics_jacobian(
-        method, parameter_input, free_final_time):
-    problem = _toy_with_given_jacobian(parameter_input, free_final_time)
+        method, parameter_input, free_final_time, extra):
+    problem = _toy_with_given_jacobian(parameter_input, free_final_time,
+                                       extra_parameter=extra)
     for name, value in _derivative_errors(problem, 4, method).items():
         assert value < 1e-12, (name, value)
     # the check sees a wrong given Jacobian
-    wrong = _toy_with_given_jacobian(parameter_input, free_final_time, scale=1.0001)
+    wrong = _toy_with_given_jacobian(parameter_input, free_final_time, scale=1.0001,
+                                     extra_parameter=extra)
     assert _derivative_errors(wrong, 4, method, hessian=False)["jac_g"] > 1e-6
 
 
