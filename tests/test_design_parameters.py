@@ -416,3 +416,29 @@ def test_opensim_poses_a_scaled_gait2354_as_model_at(gait2354, tmp_path):
                                    atol=1e-9, err_msg=body)
         np.testing.assert_allclose(data["mass_center_position"][:, b], com[:, 3 * k:3 * k + 3],
                                    atol=1e-9, err_msg=body)
+
+
+@pytest.mark.parametrize("name", ["gait10dof18musc", "subject01_gait2354"])
+def test_millard_and_thelen_muscles_take_designed_parameters(name):
+    """The rigid-tendon node function with Bhargava metabolics of a Millard2012 model and of a
+    Thelen2003 model: the nominal design gives the generic function, a random design the
+    function of model_at."""
+    from staticdyn.model.builtin import load_model
+
+    model = load_model(name)
+    space = DesignSpace(segments=DesignSpace.skeleton(model).segments,
+                        muscles=DesignSpace.strength(model).muscles)
+    designed = designed_model(model, space).model
+    values = np.random.default_rng(1).uniform(0.8, 1.2, space.size)
+    ours = node_function(designed, metabolics="bhargava2004", tendon="rigid")[0]
+    generic = node_function(model, metabolics="bhargava2004", tendon="rigid")[0]
+    numeric = node_function(model_at(model, space, values), metabolics="bhargava2004",
+                            tendon="rigid")[0]
+    rng = np.random.default_rng(0)
+    arguments = [rng.uniform(0.1, 0.5, generic.size_in(i)) for i in range(generic.n_in())]
+    for a, b in zip(_outputs(ours, [*arguments, space.nominal]), _outputs(generic, arguments),
+                    strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-11)
+    for a, b in zip(_outputs(ours, [*arguments, values]), _outputs(numeric, arguments),
+                    strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-10)

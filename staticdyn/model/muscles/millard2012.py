@@ -110,7 +110,10 @@ class Millard2012EquilibriumModel(MuscleModel):
             params.active_force_length_curve.min_norm_active_fiber_length
             * params.optimal_fiber_length
         )
-        return max(SIMTK_SIGNIFICANT_REAL, active_minimum, pennation.minimum_fiber_length)
+        candidates = (SIMTK_SIGNIFICANT_REAL, active_minimum, pennation.minimum_fiber_length)
+        if any(isinstance(c, ca.SX | ca.MX) for c in candidates):  # a designed model's l_opt
+            return ca.fmax(ca.fmax(candidates[0], candidates[1]), candidates[2])
+        return max(candidates)
 
     @_method
     def rigid_tendon_fiber_state(
