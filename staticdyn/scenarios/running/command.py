@@ -17,6 +17,10 @@ def add_running_parser(scenarios) -> None:
                                              "2012 (docs/scenarios/running.md)")
     p.add_argument("--criterion", choices=(*CRITERIA, "all"), default="all",
                    help="the criterion to solve (default: all three, from the same guess)")
+    p.add_argument("--model", choices=("gait10dof18musc", "moco_2d_gait"),
+                   default="gait10dof18musc",
+                   help="gait10dof18musc (its Millard muscles converted to DeGroote, the "
+                        "default) or moco_2d_gait (Moco's 2-D gait model)")
     p.add_argument("--mesh", type=int, default=None,
                    help="Hermite-Simpson mesh intervals of the criteria's solves (default 50)")
     p.add_argument("--no-static", action="store_true",
@@ -36,7 +40,8 @@ def command_running(args: argparse.Namespace) -> int:
     from staticdyn.scenarios.running.spec import CRITERIA, RunningSpec
 
     criteria = CRITERIA if args.criterion == "all" else (args.criterion,)
-    summary = run_running(RunningSpec(), args.out, criteria, mesh_intervals=args.mesh,
+    summary = run_running(RunningSpec(model=args.model), args.out, criteria,
+                          mesh_intervals=args.mesh,
                           static=not args.no_static)
     for criterion, entry in summary["criteria"].items():
         print(f"{LABELS[criterion]}: CoT {entry['cost_of_transport_j_per_kg_m']:.2f} J/(kg m), "

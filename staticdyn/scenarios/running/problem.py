@@ -61,6 +61,12 @@ from staticdyn.ocp.problem import (
     OptimalControlProblem,
     Variable,
 )
+from staticdyn.scenarios.running.model import (
+    CONTACT_SOURCE,
+    foot_scale,
+    lumbar_coordinate,
+    running_base_model,
+)
 from staticdyn.scenarios.running.spec import CRITERIA, RunningSpec
 
 SX = casadi.SX
@@ -69,10 +75,12 @@ __all__ = ["RunningModel", "build_running_model", "criterion_integrands", "crite
            "running_problem", "synthetic_guess"]
 
 PASSIVE_AXES = ("hip_flexion", "knee_angle", "ankle_angle")
-#: The lumbar angle is locked by its bounds (its speed and acceleration follow from the
-#: dynamics defects; bounding them too, or pairing the fixed angle in the symmetry
-#: constraint, gives all-zero constraint Jacobian rows).
-LUMBAR = "/jointset/lumbar/lumbar/value"
+
+
+def _value_path(model, coordinate: str) -> str:
+    """The state name of ``coordinate``'s value (``/jointset/<joint>/<coordinate>/value``)."""
+    joint = next(j for j in model.joints if coordinate in [c.name for c in j.coordinates])
+    return f"/jointset/{joint.name}/{coordinate}/value"
 
 
 @dataclass(frozen=True)
@@ -102,7 +110,9 @@ def running_musculoskeletal_model(spec: RunningSpec):
         return _MODELS[key]
     from staticdyn.model.model import ContactGeometry, SmoothSphereHalfSpaceForce
 
-    model = load_model(spec.model)
+    model = running_base_model(spec.model)
+    # the toe sphere is placed in moco_2d_gait's calcn frame, scaled to the model's foot
+    toe_scale = foot_scale(model, load_model(CONTACT_SOURCE))
     forces = [replace(f, parameters={**f.parameters, "stiffness": f.parameters["stiffness"]
                                      * spec.contact_stiffness_factor})
               for f in model.contact_forces]
@@ -110,7 +120,7 @@ def running_musculoskeletal_model(spec: RunningSpec):
     if spec.toe_sphere is not None:
         template = forces[0]
         for side, sign in (("r", 1.0), ("l", -1.0)):
-            x, y, z = spec.toe_sphere
+            x, y, z = (toe_scale * v for v in spec.toe_sphere)
             geometry.append(ContactGeometry(f"toe_{side}", "ContactSphere", f"calcn_{side}",
                                             (x, y, sign * z), (0.0, 0.0, 0.0),
                                             spec.toe_sphere_radius))
@@ -126,11 +136,13 @@ def build_running_model(spec: RunningSpec | None = None) -> RunningModel:
     """The running model of ``spec``: variables, bounds and the criteria's integrands."""
     spec = spec or RunningSpec()
     model = running_musculoskeletal_model(spec)
-    states, controls, layout = gait_variables(model, spec.coordinate_bounds(), tendon=spec.tendon)
+    bounds = spec.coordinate_bounds()
+    bounds[lumbar_coordinate(spec.model)] = bounds.pop("lumbar")
+    states, controls, layout = gait_variables(model, bounds, tendon=spec.tendon)
     states = list(states)
     controls = list(controls)
     for k, variable in enumerate(states):
-        if variable.name == "/jointset/groundPelvis/pelvis_tx/value":  # starts at 0
+        if variable.name == _value_path(model, "pelvis_tx"):  # starts at 0
             states[k] = replace(variable, initial_lower=0.0, initial_upper=0.0, scale=1.0)
     for k, variable in enumerate(controls):
         if variable.name == "/forceset/lumbarAct":
@@ -260,12 +272,16 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         goals.append(IntegralGoal("accelerations", casadi.Function(
             "accelerations", [x, u, p, t], [casadi.sumsqr(qdd)]),
             spec.acceleration_regularization))
-    pelvis_tx = "/jointset/groundPelvis/pelvis_tx/value"
+    pelvis_tx = _value_path(model, "pelvis_tx")
+    # a locked lumbar angle is held by its bounds (its speed and acceleration follow from the
+    # dynamics defects; pairing the fixed angle in the symmetry constraint gives all-zero
+    # constraint Jacobian rows)
+    lumbar = _value_path(model, lumbar_coordinate(spec.model))
     symmetry = half_cycle_symmetry(
         layout, states, controls,
         control_names=[c for c in layout.control_names
                        if c not in _derivative_controls(layout)],
-        free_states=[pelvis_tx, LUMBAR] if spec.lock_lumbar else [pelvis_tx])
+        free_states=[pelvis_tx, lumbar] if spec.lock_lumbar else [pelvis_tx])
     guess = with_tendon_force_guess(layout, guess)
     guess = _with_parameters(guess, {"displacement": spec.speed * (guess.time[-1]
                                                                    - guess.time[0])})
@@ -368,7 +384,8 @@ def synthetic_guess(running: RunningModel, n_times: int = 101, *,
             for joint in ("knee_angle", "ankle_angle"):
                 q[:, model.coordinate_index(f"{joint}{side}")] = np.deg2rad(pattern[joint])
         q[:, model.coordinate_index("pelvis_tilt")] = np.deg2rad(pelvis_tilt)
-        q[:, model.coordinate_index("lumbar")] = np.deg2rad(spec.lumbar_angle)
+        q[:, model.coordinate_index(lumbar_coordinate(spec.model))] = np.deg2rad(
+            spec.lumbar_angle)
         q[:, model.coordinate_index("pelvis_tx")] = spec.speed * t
         return q
 
@@ -391,7 +408,7 @@ def synthetic_guess(running: RunningModel, n_times: int = 101, *,
     qdd_dense = np.gradient(qd_dense, dense, axis=0)
     inside = slice(n_times - 1, 2 * (n_times - 1) + 1)
     q, qd, qdd = q_dense[inside], qd_dense[inside], qdd_dense[inside]
-    lumbar = model.coordinate_index("lumbar")
+    lumbar = model.coordinate_index(lumbar_coordinate(spec.model))
     qd[:, lumbar] = 0.0
     qdd[:, lumbar] = 0.0
     states = np.hstack([q, qd, np.full((n_times, m), activation)])

@@ -54,12 +54,17 @@ def running_bounds_degrees() -> dict[str, tuple[float, float]]:
 
 @dataclass(frozen=True)
 class RunningSpec:
-    """The running study (seed §2b-c) on the planar ``moco_2d_gait`` model, as data.
+    """The running study (seed §2b-c) on a planar nine-muscles-per-leg model, as data.
 
     Attributes
     ----------
-    model : the built-in model: Moco's 2-D gait model (the gait10dof18musc skeleton, its
-        nine muscles per leg as DeGrooteFregly2016 muscles, two contact spheres per foot).
+    model : ``"gait10dof18musc"`` (default): OpenSim's planar model (75.2 kg) with its
+        Millard2012 muscles converted to DeGrooteFregly2016 muscles by
+        :func:`staticdyn.model.preparation.degroote_muscles` (the 3-D gait work's conversion),
+        a lumbar actuator and ``moco_2d_gait``'s heel and MTP spheres scaled to its foot
+        (:mod:`staticdyn.scenarios.running.model`); or ``"moco_2d_gait"``: Moco's 2-D gait
+        model (gait10dof18musc scaled to 62 kg, DeGroote muscles whose fibre and tendon slack
+        lengths Moco tuned, two contact spheres per foot), the first version's model.
     speed : mean forward speed imposed on every criterion, m/s (seed: 3.64-3.67 emerged).
     step_time, step_time_sd : the step (half stride) duration's free range is
         ``step_time ± step_time_sd`` s: half of 1/(1.45 ± 0.08 Hz) (seed §3).
@@ -76,8 +81,9 @@ class RunningSpec:
         Moco's walking spheres (3.07e6 N/m²) sink 6 cm at the 7 BW the first running solves
         reached, a ground spring storing the stride's energy for free (a pogo-stick gait with
         21 % stance); ×10 sinks 1.3 cm.
-    toe_sphere : a third sphere per foot on ``calcn`` at this location (m, the right foot's;
-        the left's z mirrored) beside the heel and MTP ("front") ones, the seed's toe element
+    toe_sphere : a third sphere per foot on ``calcn`` at this location (m, the right foot's
+        in ``moco_2d_gait``'s calcn frame, scaled to the model's foot; the left's z mirrored)
+        beside the heel and MTP ("front") ones, the seed's toe element
         (the model's toes are welded to calcn); None: two spheres.
     toe_sphere_radius : m.
     lumbar_angle : where ``lock_lumbar`` locks the lumbar joint, deg (the walking reference's
@@ -112,7 +118,7 @@ class RunningSpec:
     criterion_ipopt : per criterion, IPOPT settings over ``ipopt`` for its solve(s).
     """
 
-    model: str = "moco_2d_gait"
+    model: str = "gait10dof18musc"
     speed: float = 3.65
     step_time: float = 0.345
     step_time_sd: float = 0.019
@@ -145,6 +151,11 @@ class RunningSpec:
     criterion_ipopt: dict[str, dict[str, Any]] = field(default_factory=dict)
     bounds_degrees: dict[str, tuple[float, float]] = field(
         default_factory=running_bounds_degrees)
+
+    def __post_init__(self) -> None:
+        from staticdyn.scenarios.running.model import lumbar_coordinate
+
+        lumbar_coordinate(self.model)  # a clear error naming the models
 
     @property
     def step_time_bounds(self) -> tuple[float, float]:
