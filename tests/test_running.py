@@ -24,7 +24,8 @@ from staticdyn.scenarios.running.spec import CRITERIA, SEED_TABLE, RunningSpec
 
 @pytest.fixture(scope="module")
 def running():
-    """The rigid-tendon variant: its muscle forces follow from the state by hand."""
+    """The default model (gait10dof18musc) with rigid tendons: its muscle forces follow from
+    the state by hand."""
     return build_running_model(RunningSpec(tendon="rigid"))
 
 
@@ -145,23 +146,50 @@ def test_spec_holds_the_seeds_numbers():
 
 
 def test_the_model_is_gait10dof18musc_with_degroote_muscles_and_three_spheres(running):
-    """moco_2d_gait is Moco's conversion of gait10dof18musc: the same 18 muscles (names,
-    forces, pennation) as DeGrooteFregly2016 muscles; the scenario adds a toe sphere per
-    foot to the heel and MTP ones."""
+    """The default model is gait10dof18musc itself: its 18 Millard muscles converted to
+    DeGrooteFregly2016 muscles with every length unchanged (not moco_2d_gait's tuned ones),
+    its 75.2 kg, a lumbar actuator, and moco_2d_gait's heel and MTP spheres plus the toe
+    sphere, their locations scaled by the feet's size ratio and stiffness ×10."""
     converted, original = running.model, load_model("gait10dof18musc")
-    assert sorted(converted.muscle_names) == sorted(original.muscle_names)
-    for muscle in original.muscles:
-        other = converted.muscle(muscle.name)
+    assert running.spec.model == "gait10dof18musc"
+    assert converted.muscle_names == original.muscle_names
+    assert converted.total_mass == pytest.approx(original.total_mass, rel=1e-15)
+    for muscle, other in zip(original.muscles, converted.muscles, strict=True):
         assert muscle.kind == "Millard2012EquilibriumMuscle"
         assert other.kind == "DeGrooteFregly2016Muscle"
-        assert other.max_isometric_force == pytest.approx(muscle.max_isometric_force)
-        assert other.pennation_angle_at_optimal == pytest.approx(
-            muscle.pennation_angle_at_optimal)
-    spheres = [g.name for g in converted.contact_geometry if g.radius is not None]
+        for attribute in ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length",
+                          "pennation_angle_at_optimal"):
+            assert getattr(other, attribute) == getattr(muscle, attribute), attribute
+        assert other.path == muscle.path
+    assert [(a.name, a.coordinate) for a in converted.actuators] == [("lumbarAct",
+                                                                      "lumbar_extension")]
+    spheres = {g.name: g for g in converted.contact_geometry if g.radius is not None}
     assert sorted(spheres) == ["front_l", "front_r", "heel_l", "heel_r", "toe_l", "toe_r"]
-    base = load_model("moco_2d_gait").contact_forces[0].parameters["stiffness"]
+    moco = load_model("moco_2d_gait")
+    ratio = 0.1788 / 0.163409678774199  # calcn → MTP, gait10dof18musc / moco_2d_gait (x ≫ y, z)
+    heel = next(g for g in moco.contact_geometry if g.name == "heel_r")
+    assert spheres["heel_r"].location[0] == pytest.approx(ratio * heel.location[0], rel=1e-4)
+    assert spheres["heel_r"].radius == heel.radius
+    assert spheres["toe_r"].location[0] == pytest.approx(ratio * 0.235, rel=1e-4)
+    base = moco.contact_forces[0].parameters["stiffness"]
     assert converted.contact_forces[0].parameters["stiffness"] == pytest.approx(
         base * RunningSpec().contact_stiffness_factor)
+
+
+def test_model_options_and_bad_input():
+    from staticdyn.errors import DataError
+    from staticdyn.scenarios.running.model import running_base_model
+
+    assert running_base_model("moco_2d_gait") == load_model("moco_2d_gait")  # unchanged
+    with pytest.raises(DataError, match="gait10dof18musc"):
+        RunningSpec(model="gait2354")
+    with pytest.raises(DataError, match="falisse2022"):
+        RunningSpec(contact="soft")
+    predsim = running_base_model("gait10dof18musc", "falisse2022")
+    spheres = [g for g in predsim.contact_geometry if g.radius is not None]
+    assert len(spheres) == 12 and {g.radius for g in spheres} == {0.032}
+    assert {g.frame for g in spheres} == {"calcn_r", "toes_r", "calcn_l", "toes_l"}
+    assert {f.parameters["stiffness"] for f in predsim.contact_forces} == {1e6}
 
 
 def test_synthetic_guess_runs_with_a_flight_phase(running):
@@ -206,7 +234,9 @@ def test_cli_lists_the_scenario():
 
     parser = build_parser()
     args = parser.parse_args(["scenario", "running", "--criterion", "minact", "--out", "x"])
-    assert args.criterion == "minact"
+    assert args.criterion == "minact" and args.model == "gait10dof18musc"
+    args = parser.parse_args(["scenario", "running", "--model", "moco_2d_gait", "--out", "x"])
+    assert args.model == "moco_2d_gait"
 
 
 def test_report_text_from_a_summary():

@@ -105,12 +105,13 @@ _MODELS: dict[tuple, Any] = {}
 def running_musculoskeletal_model(spec: RunningSpec):
     """The spec's model with its contact changes (stiffness factor, toe spheres), memoized
     (the model functions are cached per model object)."""
-    key = (spec.model, spec.contact_stiffness_factor, spec.toe_sphere, spec.toe_sphere_radius)
+    key = (spec.model, spec.contact, spec.contact_stiffness_factor, spec.toe_sphere,
+           spec.toe_sphere_radius)
     if key in _MODELS:
         return _MODELS[key]
     from staticdyn.model.model import ContactGeometry, SmoothSphereHalfSpaceForce
 
-    model = running_base_model(spec.model)
+    model = running_base_model(spec.model, spec.contact)
     # the toe sphere is placed in moco_2d_gait's calcn frame, scaled to the model's foot
     toe_scale = foot_scale(model, load_model(CONTACT_SOURCE))
     forces = [replace(f, parameters={**f.parameters, "stiffness": f.parameters["stiffness"]

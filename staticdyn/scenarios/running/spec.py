@@ -77,6 +77,11 @@ class RunningSpec:
     tendon : ``"compliant"`` (De Groote 2016's implicit tendon dynamics, as ap2001-2d; the
         seed's Hill muscles have series-elastic tendons) or ``"rigid"`` (as Moco's 2-D
         examples run the model).
+    contact : ``"moco"``: the heel and MTP ("front") spheres of ``moco_2d_gait`` (scaled to
+        the model's foot), with ``contact_stiffness_factor`` and ``toe_sphere``;
+        ``"falisse2022"``: PredSim's six spheres per foot (Falisse et al. 2022: r 32 mm,
+        stiffness 1e6, dissipation 2; :mod:`staticdyn.scenarios.running.model`), to which the
+        factor and toe sphere apply too (set them to 1 and None for PredSim's own).
     contact_stiffness_factor : the model's contact-sphere stiffness is multiplied by this:
         Moco's walking spheres (3.07e6 N/m²) sink 6 cm at the 7 BW the first running solves
         reached, a ground spring storing the stride's energy for free (a pogo-stick gait with
@@ -120,6 +125,7 @@ class RunningSpec:
 
     model: str = "gait10dof18musc"
     speed: float = 3.65
+    contact: str = "moco"
     step_time: float = 0.345
     step_time_sd: float = 0.019
     standing_rate: float = 1.93
@@ -153,9 +159,13 @@ class RunningSpec:
         default_factory=running_bounds_degrees)
 
     def __post_init__(self) -> None:
-        from staticdyn.scenarios.running.model import lumbar_coordinate
+        from staticdyn.errors import DataError
+        from staticdyn.scenarios.running.model import CONTACTS, lumbar_coordinate
 
         lumbar_coordinate(self.model)  # a clear error naming the models
+        if self.contact not in CONTACTS:
+            raise DataError(f"RunningSpec.contact must be one of {CONTACTS}, not "
+                            f"{self.contact!r}")
 
     @property
     def step_time_bounds(self) -> tuple[float, float]:
