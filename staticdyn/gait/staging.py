@@ -43,6 +43,9 @@ class SolveStage:
         mesh: ``round(fraction · n)``, uniform); None: the final solve's mesh.
     min_intervals : a stage whose mesh would have fewer intervals is not solved (a mesh too
         coarse for the motion; the final solve then starts where the stage would have).
+    final_when_solved : when this stage (the last one, on the final problem and mesh)
+        converges, its solution is the result and the final solve is not run (e.g. an L-BFGS
+        stage that already meets the tolerances); False: the final solve always runs.
     """
 
     name: str
@@ -51,6 +54,7 @@ class SolveStage:
     solve_options: Mapping[str, Any] = field(default_factory=dict)
     mesh_fraction: float | None = None
     min_intervals: int = MIN_STAGE_INTERVALS
+    final_when_solved: bool = False
 
     def mesh(self, final: int | Sequence[float]) -> int | Sequence[float] | None:
         """The stage's mesh for a final solve on ``final`` (intervals, or mesh points as
@@ -120,6 +124,13 @@ def solve_in_stages(gait: GaitProblem, stages: Sequence[SolveStage],
         solve_seconds += solution.solve_seconds
         setup_seconds += solution.setup_seconds
         guess = solution.to_guess()
+    last, _ = solved[-1]
+    if last.final_when_solved and solution.success and last.build is None \
+            and last.mesh_fraction is None:
+        statistics = {**(solution.solver_statistics or {}), "stages": records[:-1],
+                      "final_stage": last.name}
+        return replace(solution, solver_statistics=statistics, solve_seconds=solve_seconds,
+                       setup_seconds=setup_seconds)
     options["ipopt_options"] = {**gait.continued_ipopt_options,
                                 **(options.get("ipopt_options") or {})}
     # the problem's expected iterations are a solve's from its own guess, not a continuation's

@@ -309,7 +309,8 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
                              {"hessian_approximation": "limited-memory",
                               "max_iterations": stage["max_iterations"]},
                              solve_options={"max_iterations": stage["max_iterations"],
-                                            "ipopt_options": dict(stage["ipopt"])}),)
+                                            "ipopt_options": dict(stage["ipopt"])},
+                             final_when_solved=spec.accepts_quasi_newton_optimum),)
     return GaitProblem(problem.name, problem, layout, description, ipopt,
                        mesh_intervals=spec.mesh_intervals, passive_torques=running.passive,
                        stages=stages, continued_ipopt_options=dict(spec.polish_ipopt))

@@ -62,7 +62,9 @@ def criterion_summary(solve: RunningSolve, metrics: dict[str, Any]) -> dict[str,
         "wall_seconds": solve.wall_seconds,
         "stages": [{"stage": s["stage"], "status": s["status"], "iterations": s["iterations"],
                     "solve_seconds": s["solve_seconds"], "objective": s["objective"]}
-                   for s in stages] + [{"stage": "exact-hessian" if stages else "single",
+                   for s in stages] + [{"stage": (solution.solver_statistics or {}).get(
+                                            "final_stage",
+                                            "exact-hessian" if stages else "single"),
                                         "status": solution.status,
                                         "iterations": solution.iterations,
                                         "objective": solution.objective}],

@@ -119,6 +119,12 @@ class RunningSpec:
         as moco-2d-metabolics' Bhargava terms); with L-BFGS alone MinCoT crawled (dual
         infeasibility 4e-4 after 950 iterations); L-BFGS then exact converged (MinCoT 250 + 34
         iterations) and to a lower optimum (1.0524 against 1.0692 where L-BFGS alone was).
+    accept_quasi_newton_optimum : when the quasi-Newton stage converges (IPOPT's tolerances
+        met), its solution is the result and the exact-Hessian stage is not run. None: True on
+        gait10dof18musc, False on moco_2d_gait (its results were measured with the exact stage
+        after a converged L-BFGS one). Measured on gait10dof18musc: after L-BFGS converged
+        (MinAct, 190 iterations) the exact-Hessian stage oscillated at an infeasibility of
+        3e-5 to 2e-3 for 105 iterations (stopped) without changing the objective (1.35550).
     polish_ipopt : IPOPT settings of the exact-Hessian stage over ``ipopt``.
     criterion_ipopt : per criterion, IPOPT settings over ``ipopt`` for its solve(s).
     """
@@ -153,6 +159,7 @@ class RunningSpec:
         "max_iterations": 250,
         "ipopt": {"hessian_approximation": "limited-memory",
                   "limited_memory_aug_solver": "extended", "mu_init": 1e-4}})
+    accept_quasi_newton_optimum: bool | None = None
     polish_ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_init": 1e-6})
     criterion_ipopt: dict[str, dict[str, Any]] = field(default_factory=dict)
     bounds_degrees: dict[str, tuple[float, float]] = field(
@@ -166,6 +173,13 @@ class RunningSpec:
         if self.contact not in CONTACTS:
             raise DataError(f"RunningSpec.contact must be one of {CONTACTS}, not "
                             f"{self.contact!r}")
+
+    @property
+    def accepts_quasi_newton_optimum(self) -> bool:
+        """``accept_quasi_newton_optimum``, its None resolved by the model."""
+        if self.accept_quasi_newton_optimum is None:
+            return self.model != "moco_2d_gait"
+        return bool(self.accept_quasi_newton_optimum)
 
     @property
     def step_time_bounds(self) -> tuple[float, float]:
