@@ -77,15 +77,20 @@ def main() -> None:
                                            "peak_vasti_activation", "peak_vertical_grf_bw",
                                            "step_time_s")}}
             print(variant, criterion, rows[criterion], flush=True)
-        record[variant] = {"overrides": {k: v for k, v in VARIANTS[variant].items()},
-                           "solves": rows, "date": time.strftime("%Y-%m-%d %H:%M"),
-                           "machine": {"cpu": cpu_model(), "cpus": os.cpu_count(),
-                                       "load_average_before": load_before,
-                                       "load_average_after": os.getloadavg()}}
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(record, indent=2) + "\n")
+            _write(args.out, record, variant, rows, load_before)
+        _write(args.out, record, variant, rows, load_before)
     print(f"written {args.out}")
 
+
+def _write(path: Path, record: dict, variant: str, rows: dict, load_before) -> None:
+    """Merge one variant's solves so far into ``path`` (written after every solve)."""
+    record[variant] = {"overrides": dict(VARIANTS[variant]), "solves": rows,
+                       "date": time.strftime("%Y-%m-%d %H:%M"),
+                       "machine": {"cpu": cpu_model(), "cpus": os.cpu_count(),
+                                   "load_average_before": load_before,
+                                   "load_average_after": os.getloadavg()}}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=2) + "\n")
 
 if __name__ == "__main__":
     main()
