@@ -2,7 +2,8 @@
 each criterion ≤ 10 minutes on this machine; the seed: 500-600 CPU-hours each).
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/running.py \
-        [--out benchmarks/results/running.json] [--report reports/running]
+        [--out benchmarks/results/running.json] [--report reports/running] \
+        [--model gait10dof18musc|moco_2d_gait]
 
 Runs ``staticdyn scenario running --criterion all`` (:func:`run_running`) once, writing its
 directory to ``--report``, and records per solve the status, iterations, IPOPT seconds, the
@@ -30,11 +31,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/running.json"))
     parser.add_argument("--report", type=Path, default=Path("reports/running"))
+    parser.add_argument("--model", choices=("gait10dof18musc", "moco_2d_gait"),
+                        default="gait10dof18musc")
     args = parser.parse_args()
     load_before = os.getloadavg()
-    started = time.perf_counter()
-    summary = run_running(RunningSpec(), args.report, progress=False)
-    wall = time.perf_counter() - started
+    started, cpu = time.perf_counter(), time.process_time()
+    summary = run_running(RunningSpec(model=args.model), args.report, progress=False)
+    wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     guess = summary["common_guess"]
     rows = {"common_guess": {k: guess[k] for k in ("status", "iterations", "solve_seconds",
                                                    "wall_seconds", "mesh_intervals")}}
@@ -51,7 +54,8 @@ def main() -> None:
                           "load_average_after": os.getloadavg(),
                           "python": platform.python_version()},
               "date": time.strftime("%Y-%m-%d %H:%M"),
-              "whole_run_wall_seconds": wall, "solves": rows,
+              "model": args.model, "whole_run_wall_seconds": wall,
+              "whole_run_cpu_seconds": cpu, "solves": rows,
               "seed_cpu_hours_per_simulation": [500, 600]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
