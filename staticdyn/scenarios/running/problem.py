@@ -105,13 +105,17 @@ _MODELS: dict[tuple, Any] = {}
 def running_musculoskeletal_model(spec: RunningSpec):
     """The spec's model with its contact changes (stiffness factor, toe spheres), memoized
     (the model functions are cached per model object)."""
-    key = (spec.model, spec.contact, spec.contact_stiffness_factor, spec.toe_sphere,
-           spec.toe_sphere_radius)
+    moco = spec.contact_set == "moco"  # the stiffness factor and toe sphere are its own
+    key = (spec.model, spec.contact_set, moco and spec.contact_stiffness_factor,
+           moco and spec.toe_sphere, moco and spec.toe_sphere_radius)
     if key in _MODELS:
         return _MODELS[key]
     from staticdyn.model.model import ContactGeometry, SmoothSphereHalfSpaceForce
 
-    model = running_base_model(spec.model, spec.contact)
+    model = running_base_model(spec.model, spec.contact_set)
+    if not moco:
+        _MODELS[key] = model
+        return model
     # the toe sphere is placed in moco_2d_gait's calcn frame, scaled to the model's foot
     toe_scale = foot_scale(model, load_model(CONTACT_SOURCE))
     forces = [replace(f, parameters={**f.parameters, "stiffness": f.parameters["stiffness"]

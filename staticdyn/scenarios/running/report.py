@@ -316,7 +316,9 @@ def run_running(spec: RunningSpec | None = None, out: str | Path = "running",
                 f"Predictive symmetric running step on {spec.model} "
                 f"({running.model.total_mass:.1f} kg, 9 DeGrooteFregly2016 muscles per leg, "
                 f"{spec.tendon} tendons, {_spheres_per_foot(running)} contact spheres per "
-                f"foot, stiffness ×{spec.contact_stiffness_factor:g}), mean speed {spec.speed} m/s "
+                f"foot, " + (f"moco_2d_gait's, stiffness ×{spec.contact_stiffness_factor:g}"
+                             if spec.contact_set == "moco" else "PredSim's (Falisse 2022)")
+                + f"), mean speed {spec.speed} m/s "
                 f"imposed for every criterion, step time free in "
                 f"[{spec.step_time_bounds[0]:.3f}, {spec.step_time_bounds[1]:.3f}] s, "
                 f"{spec.metabolics} metabolics + {spec.standing_rate} W/kg, criterion scaled "

@@ -77,19 +77,23 @@ class RunningSpec:
     tendon : ``"compliant"`` (De Groote 2016's implicit tendon dynamics, as ap2001-2d; the
         seed's Hill muscles have series-elastic tendons) or ``"rigid"`` (as Moco's 2-D
         examples run the model).
-    contact : ``"moco"``: the heel and MTP ("front") spheres of ``moco_2d_gait`` (scaled to
-        the model's foot), with ``contact_stiffness_factor`` and ``toe_sphere``;
-        ``"falisse2022"``: PredSim's six spheres per foot (Falisse et al. 2022: r 32 mm,
-        stiffness 1e6, dissipation 2; :mod:`staticdyn.scenarios.running.model`), to which the
-        factor and toe sphere apply too (set them to 1 and None for PredSim's own).
-    contact_stiffness_factor : the model's contact-sphere stiffness is multiplied by this:
+    contact : ``"falisse2022"``: PredSim's six spheres per foot (Falisse et al. 2022: four on
+        calcn, two on the toes, r 32 mm, stiffness 1e6 N/m², dissipation 2 s/m;
+        :mod:`staticdyn.scenarios.running.model`), scaled to the model's foot, as they are;
+        ``"moco"``: the heel and MTP ("front") spheres of ``moco_2d_gait`` (scaled to the
+        model's foot) with ``contact_stiffness_factor`` and ``toe_sphere``. None: by the model
+        — ``"falisse2022"`` on gait10dof18musc (measured: peak vertical GRF 2.6-3.0 BW where
+        the moco set gave 12-13 BW; docs/scenarios/running.md), ``"moco"`` on moco_2d_gait
+        (its first-version results).
+    contact_stiffness_factor : (``contact="moco"`` only) the model's contact-sphere stiffness
+        is multiplied by this:
         Moco's walking spheres (3.07e6 N/m²) sink 6 cm at the 7 BW the first running solves
         reached, a ground spring storing the stride's energy for free (a pogo-stick gait with
         21 % stance); ×10 sinks 1.3 cm.
-    toe_sphere : a third sphere per foot on ``calcn`` at this location (m, the right foot's
-        in ``moco_2d_gait``'s calcn frame, scaled to the model's foot; the left's z mirrored)
-        beside the heel and MTP ("front") ones, the seed's toe element
-        (the model's toes are welded to calcn); None: two spheres.
+    toe_sphere : (``contact="moco"`` only) a third sphere per foot on ``calcn`` at this
+        location (m, the right foot's in ``moco_2d_gait``'s calcn frame, scaled to the
+        model's foot; the left's z mirrored) beside the heel and MTP ("front") ones, the
+        seed's toe element (the model's toes are welded to calcn); None: two spheres.
     toe_sphere_radius : m.
     lumbar_angle : where ``lock_lumbar`` locks the lumbar joint, deg (the walking reference's
         mean); the guess's lumbar angle.
@@ -131,7 +135,7 @@ class RunningSpec:
 
     model: str = "gait10dof18musc"
     speed: float = 3.65
-    contact: str = "moco"
+    contact: str | None = None
     step_time: float = 0.345
     step_time_sd: float = 0.019
     standing_rate: float = 1.93
@@ -170,9 +174,16 @@ class RunningSpec:
         from staticdyn.scenarios.running.model import CONTACTS, lumbar_coordinate
 
         lumbar_coordinate(self.model)  # a clear error naming the models
-        if self.contact not in CONTACTS:
+        if self.contact is not None and self.contact not in CONTACTS:
             raise DataError(f"RunningSpec.contact must be one of {CONTACTS}, not "
                             f"{self.contact!r}")
+
+    @property
+    def contact_set(self) -> str:
+        """``contact``, its None resolved by the model."""
+        if self.contact is None:
+            return "moco" if self.model == "moco_2d_gait" else "falisse2022"
+        return self.contact
 
     @property
     def accepts_quasi_newton_optimum(self) -> bool:
