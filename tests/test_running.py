@@ -145,13 +145,17 @@ def test_spec_holds_the_seeds_numbers():
     assert set(CRITERIA) == {"mincot", "minact", "minstress"}
 
 
-def test_the_model_is_gait10dof18musc_with_degroote_muscles_and_three_spheres(running):
+def test_the_model_is_gait10dof18musc_with_degroote_muscles_and_predsim_contact(running):
     """The default model is gait10dof18musc itself: its 18 Millard muscles converted to
     DeGrooteFregly2016 muscles with every length unchanged (not moco_2d_gait's tuned ones),
-    its 75.2 kg, a lumbar actuator, and moco_2d_gait's heel and MTP spheres plus the toe
-    sphere, their locations scaled by the feet's size ratio and stiffness ×10."""
+    its 75.2 kg, a lumbar actuator, and PredSim's six spheres per foot scaled by the feet's
+    size ratio; ``contact="moco"``: moco_2d_gait's heel and MTP spheres plus the toe sphere,
+    scaled the same way, stiffness ×10."""
+    from staticdyn.scenarios.running.model import FALISSE_2022_SPHERES
+    from staticdyn.scenarios.running.problem import running_musculoskeletal_model
+
     converted, original = running.model, load_model("gait10dof18musc")
-    assert running.spec.model == "gait10dof18musc"
+    assert running.spec.model == "gait10dof18musc" and running.spec.contact_set == "falisse2022"
     assert converted.muscle_names == original.muscle_names
     assert converted.total_mass == pytest.approx(original.total_mass, rel=1e-15)
     for muscle, other in zip(original.muscles, converted.muscles, strict=True):
@@ -163,17 +167,27 @@ def test_the_model_is_gait10dof18musc_with_degroote_muscles_and_three_spheres(ru
         assert other.path == muscle.path
     assert [(a.name, a.coordinate) for a in converted.actuators] == [("lumbarAct",
                                                                       "lumbar_extension")]
+    ratio = 0.1788 / 0.163409678774199  # calcn → MTP, gait10dof18musc / moco_2d_gait (x ≫ y, z)
     spheres = {g.name: g for g in converted.contact_geometry if g.radius is not None}
+    assert len(spheres) == 12 and {g.radius for g in spheres.values()} == {0.032}
+    (_, body, location), = [entry for entry in FALISSE_2022_SPHERES if entry[0] == "s5"]
+    assert spheres["s5_r"].frame == f"{body}_r"
+    assert spheres["s5_r"].location[0] == pytest.approx(ratio * location[0], rel=1e-4)
+    assert spheres["s5_l"].location[2] == pytest.approx(-spheres["s5_r"].location[2])
+    assert {f.parameters["stiffness"] for f in converted.contact_forces} == {1e6}
+    moco_set = running_musculoskeletal_model(RunningSpec(contact="moco"))
+    spheres = {g.name: g for g in moco_set.contact_geometry if g.radius is not None}
     assert sorted(spheres) == ["front_l", "front_r", "heel_l", "heel_r", "toe_l", "toe_r"]
     moco = load_model("moco_2d_gait")
-    ratio = 0.1788 / 0.163409678774199  # calcn → MTP, gait10dof18musc / moco_2d_gait (x ≫ y, z)
     heel = next(g for g in moco.contact_geometry if g.name == "heel_r")
     assert spheres["heel_r"].location[0] == pytest.approx(ratio * heel.location[0], rel=1e-4)
     assert spheres["heel_r"].radius == heel.radius
     assert spheres["toe_r"].location[0] == pytest.approx(ratio * 0.235, rel=1e-4)
     base = moco.contact_forces[0].parameters["stiffness"]
-    assert converted.contact_forces[0].parameters["stiffness"] == pytest.approx(
+    assert moco_set.contact_forces[0].parameters["stiffness"] == pytest.approx(
         base * RunningSpec().contact_stiffness_factor)
+    moco_running = running_musculoskeletal_model(RunningSpec(model="moco_2d_gait"))
+    assert len([g for g in moco_running.contact_geometry if g.radius]) == 6  # unchanged
 
 
 def test_model_options_and_bad_input():
@@ -265,9 +279,9 @@ def test_report_text_from_a_summary():
 
 @pytest.mark.opensim
 def test_running_contact_matches_opensim(running, tmp_path):
-    """The scenario's contact (the model's spheres ×10 stiffness plus a toe sphere per foot)
-    exported to .osim: OpenSim 4.6's SmoothSphereHalfSpaceForce gives the same forces at
-    stance postures with the feet 2-15 mm into the floor and moving."""
+    """The scenario's contact (PredSim's six spheres per foot on calcn and toes) exported to
+    .osim: OpenSim 4.6's SmoothSphereHalfSpaceForce gives the same forces at stance postures
+    with the feet 2-15 mm into the floor and moving."""
     from pathlib import Path
 
     from opensim_reference import run_opensim_script
@@ -298,7 +312,10 @@ def test_running_contact_matches_opensim(running, tmp_path):
          "qd": dict(zip(names, qd[i].tolist(), strict=True))} for i in range(q.shape[0])]}
     result = run_opensim_script(helper, task, tmp_path)
     ours = contact_forces(model, q, qd)
-    assert "contactToe_r" in ours["names"] and "contactToe_l" in ours["names"]
+    frames = {f.name: next(g.frame for g in model.contact_geometry if g.name == f.sphere)
+              for f in model.contact_forces}
+    toes = [k for k, name in enumerate(ours["names"]) if frames[name].startswith("toes")]
+    assert len(toes) == 4
     loaded = 0
     for i, entry in enumerate(result["states"]):
         for k, name in enumerate(ours["names"]):
@@ -308,5 +325,4 @@ def test_running_contact_matches_opensim(running, tmp_path):
                                        atol=1e-8 * max(scale, 1.0))
             loaded += np.linalg.norm(record[:3]) > 100.0
     assert loaded >= 4  # real loads (hundreds of N to kN)
-    toes = [ours["names"].index(f"contactToe_{side}") for side in "rl"]
     assert np.abs(ours["force"][:, toes, 1]).max() > 100.0  # the toe spheres carry load too
