@@ -10,7 +10,8 @@ then the criterion from it (the baseline, as ``staticdyn scenario running`` solv
 the common guess with every value multiplied by (1 + relative · ε), ε standard normal
 (:meth:`staticdyn.ocp.problem.Guess.perturbed`), the criterion scaled by the same value.
 Records objective, iterations, status, seconds, the CoT, stance and peak vertical GRF of both,
-their relative objective difference, the machine and its load.
+their relative objective difference, the machine and its load, merged into ``--out`` under
+``MODEL/CRITERION/guess-SEED``.
 """
 
 from __future__ import annotations
@@ -64,8 +65,10 @@ def main() -> None:
                           "load_average_before": load_before,
                           "load_average_after": os.getloadavg()},
               "date": time.strftime("%Y-%m-%d %H:%M")}
+    record = json.loads(args.out.read_text()) if args.out.is_file() else {}
+    record[f"{args.model}/{args.criterion}/guess-{args.seed}"] = result  # merged by run
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    args.out.write_text(json.dumps(record, indent=2) + "\n")
     print(f"relative objective difference {result['relative_objective_difference']:.2e}; "
           f"written {args.out}")
 
