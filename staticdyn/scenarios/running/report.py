@@ -62,7 +62,9 @@ def criterion_summary(solve: RunningSolve, metrics: dict[str, Any]) -> dict[str,
         "wall_seconds": solve.wall_seconds,
         "stages": [{"stage": s["stage"], "status": s["status"], "iterations": s["iterations"],
                     "solve_seconds": s["solve_seconds"], "objective": s["objective"]}
-                   for s in stages] + [{"stage": "exact-hessian" if stages else "single",
+                   for s in stages] + [{"stage": (solution.solver_statistics or {}).get(
+                                            "final_stage",
+                                            "exact-hessian" if stages else "single"),
                                         "status": solution.status,
                                         "iterations": solution.iterations,
                                         "objective": solution.objective}],
@@ -314,7 +316,9 @@ def run_running(spec: RunningSpec | None = None, out: str | Path = "running",
                 f"Predictive symmetric running step on {spec.model} "
                 f"({running.model.total_mass:.1f} kg, 9 DeGrooteFregly2016 muscles per leg, "
                 f"{spec.tendon} tendons, {_spheres_per_foot(running)} contact spheres per "
-                f"foot, stiffness ×{spec.contact_stiffness_factor:g}), mean speed {spec.speed} m/s "
+                f"foot, " + (f"moco_2d_gait's, stiffness ×{spec.contact_stiffness_factor:g}"
+                             if spec.contact_set == "moco" else "PredSim's (Falisse 2022)")
+                + f"), mean speed {spec.speed} m/s "
                 f"imposed for every criterion, step time free in "
                 f"[{spec.step_time_bounds[0]:.3f}, {spec.step_time_bounds[1]:.3f}] s, "
                 f"{spec.metabolics} metabolics + {spec.standing_rate} W/kg, criterion scaled "

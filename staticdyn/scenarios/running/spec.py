@@ -54,12 +54,17 @@ def running_bounds_degrees() -> dict[str, tuple[float, float]]:
 
 @dataclass(frozen=True)
 class RunningSpec:
-    """The running study (seed §2b-c) on the planar ``moco_2d_gait`` model, as data.
+    """The running study (seed §2b-c) on a planar nine-muscles-per-leg model, as data.
 
     Attributes
     ----------
-    model : the built-in model: Moco's 2-D gait model (the gait10dof18musc skeleton, its
-        nine muscles per leg as DeGrooteFregly2016 muscles, two contact spheres per foot).
+    model : ``"gait10dof18musc"`` (default): OpenSim's planar model (75.2 kg) with its
+        Millard2012 muscles converted to DeGrooteFregly2016 muscles by
+        :func:`staticdyn.model.preparation.degroote_muscles` (the 3-D gait work's conversion),
+        a lumbar actuator and ``moco_2d_gait``'s heel and MTP spheres scaled to its foot
+        (:mod:`staticdyn.scenarios.running.model`); or ``"moco_2d_gait"``: Moco's 2-D gait
+        model (gait10dof18musc scaled to 62 kg, DeGroote muscles whose fibre and tendon slack
+        lengths Moco tuned, two contact spheres per foot), the first version's model.
     speed : mean forward speed imposed on every criterion, m/s (seed: 3.64-3.67 emerged).
     step_time, step_time_sd : the step (half stride) duration's free range is
         ``step_time ± step_time_sd`` s: half of 1/(1.45 ± 0.08 Hz) (seed §3).
@@ -72,13 +77,23 @@ class RunningSpec:
     tendon : ``"compliant"`` (De Groote 2016's implicit tendon dynamics, as ap2001-2d; the
         seed's Hill muscles have series-elastic tendons) or ``"rigid"`` (as Moco's 2-D
         examples run the model).
-    contact_stiffness_factor : the model's contact-sphere stiffness is multiplied by this:
+    contact : ``"falisse2022"``: PredSim's six spheres per foot (Falisse et al. 2022: four on
+        calcn, two on the toes, r 32 mm, stiffness 1e6 N/m², dissipation 2 s/m;
+        :mod:`staticdyn.scenarios.running.model`), scaled to the model's foot, as they are;
+        ``"moco"``: the heel and MTP ("front") spheres of ``moco_2d_gait`` (scaled to the
+        model's foot) with ``contact_stiffness_factor`` and ``toe_sphere``. None: by the model
+        — ``"falisse2022"`` on gait10dof18musc (measured: peak vertical GRF 2.6-3.0 BW where
+        the moco set gave 12-13 BW; docs/scenarios/running.md), ``"moco"`` on moco_2d_gait
+        (its first-version results).
+    contact_stiffness_factor : (``contact="moco"`` only) the model's contact-sphere stiffness
+        is multiplied by this:
         Moco's walking spheres (3.07e6 N/m²) sink 6 cm at the 7 BW the first running solves
         reached, a ground spring storing the stride's energy for free (a pogo-stick gait with
         21 % stance); ×10 sinks 1.3 cm.
-    toe_sphere : a third sphere per foot on ``calcn`` at this location (m, the right foot's;
-        the left's z mirrored) beside the heel and MTP ("front") ones, the seed's toe element
-        (the model's toes are welded to calcn); None: two spheres.
+    toe_sphere : (``contact="moco"`` only) a third sphere per foot on ``calcn`` at this
+        location (m, the right foot's in ``moco_2d_gait``'s calcn frame, scaled to the
+        model's foot; the left's z mirrored) beside the heel and MTP ("front") ones, the
+        seed's toe element (the model's toes are welded to calcn); None: two spheres.
     toe_sphere_radius : m.
     lumbar_angle : where ``lock_lumbar`` locks the lumbar joint, deg (the walking reference's
         mean); the guess's lumbar angle.
@@ -108,12 +123,19 @@ class RunningSpec:
         as moco-2d-metabolics' Bhargava terms); with L-BFGS alone MinCoT crawled (dual
         infeasibility 4e-4 after 950 iterations); L-BFGS then exact converged (MinCoT 250 + 34
         iterations) and to a lower optimum (1.0524 against 1.0692 where L-BFGS alone was).
+    accept_quasi_newton_optimum : when the quasi-Newton stage converges (IPOPT's tolerances
+        met), its solution is the result and the exact-Hessian stage is not run. None: True on
+        gait10dof18musc, False on moco_2d_gait (its results were measured with the exact stage
+        after a converged L-BFGS one). Measured on gait10dof18musc: after L-BFGS converged
+        (MinAct, 190 iterations) the exact-Hessian stage oscillated at an infeasibility of
+        3e-5 to 2e-3 for 105 iterations (stopped) without changing the objective (1.35550).
     polish_ipopt : IPOPT settings of the exact-Hessian stage over ``ipopt``.
     criterion_ipopt : per criterion, IPOPT settings over ``ipopt`` for its solve(s).
     """
 
-    model: str = "moco_2d_gait"
+    model: str = "gait10dof18musc"
     speed: float = 3.65
+    contact: str | None = None
     step_time: float = 0.345
     step_time_sd: float = 0.019
     standing_rate: float = 1.93
@@ -141,10 +163,34 @@ class RunningSpec:
         "max_iterations": 250,
         "ipopt": {"hessian_approximation": "limited-memory",
                   "limited_memory_aug_solver": "extended", "mu_init": 1e-4}})
+    accept_quasi_newton_optimum: bool | None = None
     polish_ipopt: dict[str, Any] = field(default_factory=lambda: {"mu_init": 1e-6})
     criterion_ipopt: dict[str, dict[str, Any]] = field(default_factory=dict)
     bounds_degrees: dict[str, tuple[float, float]] = field(
         default_factory=running_bounds_degrees)
+
+    def __post_init__(self) -> None:
+        from staticdyn.errors import DataError
+        from staticdyn.scenarios.running.model import CONTACTS, lumbar_coordinate
+
+        lumbar_coordinate(self.model)  # a clear error naming the models
+        if self.contact is not None and self.contact not in CONTACTS:
+            raise DataError(f"RunningSpec.contact must be one of {CONTACTS}, not "
+                            f"{self.contact!r}")
+
+    @property
+    def contact_set(self) -> str:
+        """``contact``, its None resolved by the model."""
+        if self.contact is None:
+            return "moco" if self.model == "moco_2d_gait" else "falisse2022"
+        return self.contact
+
+    @property
+    def accepts_quasi_newton_optimum(self) -> bool:
+        """``accept_quasi_newton_optimum``, its None resolved by the model."""
+        if self.accept_quasi_newton_optimum is None:
+            return self.model != "moco_2d_gait"
+        return bool(self.accept_quasi_newton_optimum)
 
     @property
     def step_time_bounds(self) -> tuple[float, float]:
