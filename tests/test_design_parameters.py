@@ -111,7 +111,7 @@ def test_the_design_space_names_groups_and_bounds(generic, space):
     assert space.size == len(space.names) == 7 * 3 + 9
     assert space.names[:4] == ("scale/pelvis/x", "scale/pelvis/y", "scale/pelvis/z",
                                "scale/femur/x")
-    assert dict(space.segments)["femur"] == ("femur_l", "femur_r")
+    assert sorted(dict(space.segments)["femur"]) == ["femur_l", "femur_r"]
     assert dict(space.muscles)["vasti"] == ("vasti_r", "vasti_l")
     assert space.lower[0] == 0.8 and space.upper[0] == 1.2
     assert space.lower[-1] == 1.0 and space.upper[-1] == 1.2

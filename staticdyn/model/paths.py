@@ -25,11 +25,18 @@ SX = casadi.SX
 CONDITIONAL_TOLERANCE = 1.0e-5
 
 
+def _clamped(model: Model, coordinate: str, q_by_name: dict[str, SX]) -> SX:
+    """The coordinate's value clamped to its range, as OpenSim's ``MovingPathPoint::getLocation``
+    evaluates a moving point's functions (``SimTK::clamp(range_min, value, range_max)``)."""
+    low, high = model.coordinate(coordinate).range
+    return casadi.fmin(casadi.fmax(q_by_name[coordinate], low), high)
+
+
 def _point_in_ground(model: Model, point: PathPoint, q_by_name: dict[str, SX]) -> SX:
     s = symbolic(model)
     if point.kind == "moving":
         local = casadi.vertcat(*[
-            evaluate(function, q_by_name[coordinate] if coordinate else SX(0))
+            evaluate(function, _clamped(model, coordinate, q_by_name) if coordinate else SX(0))
             for function, coordinate in zip(point.functions, point.function_coordinates,
                                             strict=True)])
     else:
