@@ -467,11 +467,13 @@ def build_parser() -> argparse.ArgumentParser:
     from staticdyn.scenarios.gait2d.command import add_gait2d_parser
     from staticdyn.scenarios.jump.command import add_jump_parser
     from staticdyn.scenarios.running.command import add_running_parser
+    from staticdyn.scenarios.sprint_marathon.command import add_sprint_marathon_parser
 
     scenarios = p.add_subparsers(dest="scenario", required=True)
     add_jump_parser(scenarios)
     add_gait2d_parser(scenarios)
     add_running_parser(scenarios)
+    add_sprint_marathon_parser(scenarios)
     return parser
 
 

@@ -37,6 +37,7 @@ from staticdyn.gait.elements import (
     GaitLayout,
     _symbols,
     average_speed_constraint,
+    displacement_of,
     displacement_parameter,
     gait_dynamics,
     gait_variables,
@@ -56,6 +57,7 @@ from staticdyn.model.multibody import evaluate_frames, forward_kinematics_functi
 from staticdyn.model.passive import ligament_torques_function
 from staticdyn.ocp.problem import (
     EndpointFunction,
+    EndpointGoal,
     Guess,
     IntegralGoal,
     OptimalControlProblem,
@@ -209,6 +211,15 @@ def criterion_values(running: RunningModel, time: np.ndarray, states: np.ndarray
             "energy": energy, "displacement": displacement}
 
 
+def _speed_goal(weight: float, n_states: int, n_parameters: int) -> EndpointGoal:
+    """− weight · p[0] / (tf − t0): the mean speed, p[0] the displacement parameter
+    (:func:`~staticdyn.gait.elements.displacement_parameter`, index 0)."""
+    x0, xf = SX.sym("x0", n_states), SX.sym("xf", n_states)
+    p, t0, tf = SX.sym("p", n_parameters), SX.sym("t0"), SX.sym("tf")
+    return EndpointGoal("speed", casadi.Function("mean_speed", [x0, xf, p, t0, tf],
+                                                 [-p[0] / (tf - t0)]), weight)
+
+
 def _duration_times(factor: float, n_states: int) -> EndpointFunction:
     x0, xf = SX.sym("x0", n_states), SX.sym("xf", n_states)
     p, t0, tf = SX.sym("p", 1), SX.sym("t0"), SX.sym("tf")
@@ -217,14 +228,17 @@ def _duration_times(factor: float, n_states: int) -> EndpointFunction:
 
 
 def running_problem(running: RunningModel, criterion: str, scale: float, guess: Guess,
-                    *, name: str | None = None, staged: bool = True) -> GaitProblem:
+                    *, name: str | None = None, staged: bool = True,
+                    speed_weight: float = 0.0) -> GaitProblem:
     """The predictive running step minimising ``criterion`` / ``scale`` + 0.001 ε_pas (+ the
     spec's two small regularizations), from ``guess``.
 
     ``scale``: the criterion's value at the common guess (:func:`criterion_values`), so the
     scaled criterion is 1 there. ``staged``: solved after the spec's quasi-Newton stage
     (:attr:`RunningSpec.quasi_newton_stage`; the criteria's solves), else in one solve (the
-    common guess's).
+    common guess's). ``speed_weight`` (s/m): adds − speed_weight · v̄, v̄ = |Δr_com| /
+    (tf − t0) the mean speed (a sprint maximising it, with the spec's ``speed`` None: free);
+    0: no such term (the running scenario's criteria).
     """
     if criterion not in CRITERIA:
         raise ValueError(f"criterion must be one of {CRITERIA}, not {criterion!r}")
@@ -260,6 +274,8 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         goals.append(IntegralGoal("accelerations", casadi.Function(
             "accelerations", [x, u, p, t], [casadi.sumsqr(qdd)]),
             spec.acceleration_regularization))
+    if speed_weight:
+        goals.append(_speed_goal(speed_weight, len(states), 1))
     pelvis_tx = "/jointset/groundPelvis/pelvis_tx/value"
     symmetry = half_cycle_symmetry(
         layout, states, controls,
@@ -267,20 +283,22 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
                        if c not in _derivative_controls(layout)],
         free_states=[pelvis_tx, LUMBAR] if spec.lock_lumbar else [pelvis_tx])
     guess = with_tendon_force_guess(layout, guess)
-    guess = _with_parameters(guess, {"displacement": spec.speed * (guess.time[-1]
-                                                                   - guess.time[0])})
+    guess_displacement = displacement_of(layout, guess) if spec.speed is None \
+        else spec.speed * (guess.time[-1] - guess.time[0])
+    guess = _with_parameters(guess, {"displacement": guess_displacement})
+    speed = () if spec.speed is None else (average_speed_constraint(layout, spec.speed),)
     problem = OptimalControlProblem(
         name=name or f"running-{criterion}", states=states, controls=controls,
         parameters=[parameter], dynamics=gait_dynamics(layout),
         path_constraints=(skeletal_residual(layout, ligaments=running.passive),
                           *((tendon_equilibrium(layout),) if layout.compliant_tendons else ())),
         goals=tuple(goals),
-        endpoint_constraints=(symmetry, average_speed_constraint(layout, spec.speed),
-                              definition),
+        endpoint_constraints=(symmetry, *speed, definition),
         initial_time=0.0, final_time=spec.step_time_bounds, guess=guess,
         derivative_controls=_derivative_controls(layout))
+    speed_text = "free speed" if spec.speed is None else f"{spec.speed} m/s"
     description = (f"Miller et al. 2012 running step, {criterion} criterion, "
-                   f"{spec.speed} m/s, step time in [{spec.step_time_bounds[0]:.3f}, "
+                   f"{speed_text}, step time in [{spec.step_time_bounds[0]:.3f}, "
                    f"{spec.step_time_bounds[1]:.3f}] s, {spec.model}")
     ipopt = {**spec.ipopt, **spec.criterion_ipopt.get(criterion, {})}
     stages: tuple = ()

@@ -60,9 +60,13 @@ class RunningSpec:
     ----------
     model : the built-in model: Moco's 2-D gait model (the gait10dof18musc skeleton, its
         nine muscles per leg as DeGrooteFregly2016 muscles, two contact spheres per foot).
-    speed : mean forward speed imposed on every criterion, m/s (seed: 3.64-3.67 emerged).
+    speed : mean forward speed imposed on every criterion, m/s (seed: 3.64-3.67 emerged);
+        None: free (no speed constraint; e.g. a sprint maximising it,
+        :func:`~staticdyn.scenarios.running.problem.running_problem`'s ``speed_weight``).
     step_time, step_time_sd : the step (half stride) duration's free range is
         ``step_time ± step_time_sd`` s: half of 1/(1.45 ± 0.08 Hz) (seed §3).
+    step_time_range : (lower, upper) s of the free step duration instead of
+        ``step_time ± step_time_sd``; None: that.
     standing_rate : W/kg added to the muscles' metabolic rate (seed §2b: standing and arm
         swing, 1.93 W/kg), replacing the metabolic model's own basal rate.
     metabolics : the muscle energy model (Umberger et al. 2003, seed ref. 20), tanh-smoothed
@@ -113,9 +117,10 @@ class RunningSpec:
     """
 
     model: str = "moco_2d_gait"
-    speed: float = 3.65
+    speed: float | None = 3.65
     step_time: float = 0.345
     step_time_sd: float = 0.019
+    step_time_range: tuple[float, float] | None = None
     standing_rate: float = 1.93
     metabolics: str = "umberger2003"
     metabolic_smoothing: float = 10.0
@@ -149,6 +154,8 @@ class RunningSpec:
     @property
     def step_time_bounds(self) -> tuple[float, float]:
         """(lower, upper) of the free step duration, s."""
+        if self.step_time_range is not None:
+            return float(self.step_time_range[0]), float(self.step_time_range[1])
         return self.step_time - self.step_time_sd, self.step_time + self.step_time_sd
 
     def coordinate_bounds(self) -> dict[str, tuple[float, float]]:
