@@ -233,9 +233,11 @@ def findings(summary: dict[str, Any]) -> list[str]:
 def run_sprint_marathon(study: SprintMarathonSpec | None = None, out: str | Path = "sprint",
                         numbers: Sequence[int] | None = None, *,
                         mesh_intervals: int | None = None, progress: bool = True,
-                        figures: bool = True) -> dict[str, Any]:
+                        figures: bool = True,
+                        guess_perturbation: tuple[float, int] | None = None) -> dict[str, Any]:
     """Solve and write the sprint vs marathon scenario into ``out`` (replaced as a whole on
-    success). Returns the ``summary.json`` document."""
+    success). Returns the ``summary.json`` document. ``guess_perturbation``: see
+    :func:`~staticdyn.scenarios.sprint_marathon.solve.run_simulations`."""
     from staticdyn.atomic import atomic_write_json, atomic_write_text, staged_directory
 
     study = study or SprintMarathonSpec()
@@ -244,8 +246,11 @@ def run_sprint_marathon(study: SprintMarathonSpec | None = None, out: str | Path
         logs = staging / "logs"
         logs.mkdir()
         common, results = run_simulations(study, numbers, mesh_intervals=mesh_intervals,
-                                          log_directory=logs, progress=progress)
+                                          log_directory=logs, progress=progress,
+                                          guess_perturbation=guess_perturbation)
         summary = _summary(study, common, results, mesh_intervals)
+        summary["guess_perturbation"] = None if guess_perturbation is None \
+            else list(guess_perturbation)
         (staging / "guess").mkdir()
         common.solution.to_sto(staging / "guess")
         for number, result in results.items():

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time as wallclock
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -103,15 +103,24 @@ def solve_simulation(study: SprintMarathonSpec, simulation: Simulation, common: 
 
 def run_simulations(study: SprintMarathonSpec | None = None,
                     numbers: Sequence[int] | None = None, *, mesh_intervals: int | None = None,
-                    log_directory: Path | None = None, progress: bool = False
+                    log_directory: Path | None = None, progress: bool = False,
+                    guess_perturbation: tuple[float, int] | None = None
                     ) -> tuple[CommonGuess, dict[int, SimulationResult]]:
     """The common guess, then ``numbers`` (default all ten) and what they derive from, in the
-    seed's order."""
+    seed's order.
+
+    ``guess_perturbation``: (relative, seed): the common guess's every value multiplied by
+    (1 + relative · ε) (:meth:`~staticdyn.ocp.problem.Guess.perturbed`) before the
+    simulations start from it: a rounding-level robustness check (e.g. (1e-9, 1)).
+    """
     study = study or SprintMarathonSpec()
     wanted = required_simulations(numbers if numbers is not None
                                   else [s.number for s in SIMULATIONS])
     common = common_guess(build_running_model(study.guess_spec()),
                           log_directory=log_directory, progress=progress)
+    if guess_perturbation is not None:
+        relative, seed = guess_perturbation
+        common = replace(common, guess=common.guess.perturbed(relative, seed))
     results: dict[int, SimulationResult] = {}
     for simulation in SIMULATIONS:
         if simulation.number in wanted:

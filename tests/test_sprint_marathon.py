@@ -1,0 +1,155 @@
+"""The sprint vs marathon scenario (issue 16, seed ``sprint_marathon_specialization.txt``):
+the seed's table as data, the two tasks' problems (the sprint's speed term, the marathon's
+imposed speed), the checks and the table from a summary, the CLI, and a reduced end-to-end
+run of the generic body's two simulations (rigid tendons, coarse meshes)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from staticdyn.scenarios.running.spec import RunningSpec
+from staticdyn.scenarios.sprint_marathon.report import CHECKS, checks, table_rows
+from staticdyn.scenarios.sprint_marathon.solve import required_simulations
+from staticdyn.scenarios.sprint_marathon.spec import SIMULATIONS, SprintMarathonSpec
+
+
+def test_the_ten_simulations_are_the_seeds_table():
+    rows = [(s.number, s.task, s.design, s.design_from, s.label) for s in SIMULATIONS]
+    assert rows == [(1, "sprint", "GEN", None, "GEN"), (2, "marathon", "GEN", None, "GEN"),
+                    (3, "sprint", "SKEL", None, "SPRINT_SKEL"),
+                    (4, "marathon", "SKEL", None, "MARATHON_SKEL"),
+                    (5, "sprint", "SKEL", 4, "MARATHON_SKEL"),
+                    (6, "marathon", "SKEL", 3, "SPRINT_SKEL"),
+                    (7, "sprint", "MUSC", None, "SPRINT_MUSC"),
+                    (8, "marathon", "MUSC", None, "MARATHON_MUSC"),
+                    (9, "sprint", "MUSC", 8, "MARATHON_MUSC"),
+                    (10, "marathon", "MUSC", 7, "SPRINT_MUSC")]
+    # each warm start is the generic body's solution of the same task
+    for s in SIMULATIONS[2:]:
+        assert s.start_from == (1 if s.task == "sprint" else 2)
+    assert [s.free_design for s in SIMULATIONS] == [False, False, True, True, False, False,
+                                                   True, True, False, False]
+
+
+def test_required_simulations_close_over_warm_starts_and_crossed_designs():
+    assert required_simulations([5]) == [1, 2, 4, 5]
+    assert required_simulations([10]) == [1, 2, 7, 10]
+    assert required_simulations([1]) == [1]
+    with pytest.raises(ValueError, match="unknown simulations \\[11\\]"):
+        required_simulations([11])
+
+
+def test_task_specs():
+    study = SprintMarathonSpec()
+    sprint, marathon = study.task_spec("sprint"), study.task_spec("marathon")
+    assert sprint.speed is None and marathon.speed == 3.33
+    assert sprint.step_time_bounds == (0.15, 0.40)
+    assert marathon.step_time_bounds == (0.25, 0.45)
+    assert sprint.mesh_intervals == marathon.mesh_intervals == study.mesh_intervals
+    assert study.guess_spec().speed == study.guess_speed
+    # the running scenario's own bounds are unchanged by the new option
+    assert RunningSpec().step_time_bounds == pytest.approx((0.326, 0.364))
+    with pytest.raises(ValueError, match="task must be one of"):
+        study.task_spec("jog")
+
+
+@pytest.fixture(scope="module")
+def reduced():
+    """The study with rigid tendons (4 times faster solves than compliant), coarse meshes."""
+    running = RunningSpec(speed=3.33, tendon="rigid", guess_mesh_intervals=10)
+    return SprintMarathonSpec(running=running, mesh_intervals=10)
+
+
+def test_sprint_problem_maximises_the_mean_speed_and_frees_it(reduced):
+    from staticdyn.scenarios.running.problem import build_running_model, synthetic_guess
+    from staticdyn.scenarios.sprint_marathon.problem import task_problem
+
+    running = build_running_model(reduced.guess_spec())
+    guess = synthetic_guess(running)
+    sprint_model = build_running_model(reduced.task_spec("sprint"))
+    sprint = task_problem(reduced, sprint_model, "sprint", 4.0, guess).problem
+    marathon = task_problem(reduced, build_running_model(reduced.task_spec("marathon")),
+                            "marathon", 4.0, guess).problem
+    sprint_goals = {g.name: g for g in sprint.goals}
+    marathon_goals = {g.name: g for g in marathon.goals}
+    assert "speed" in sprint_goals and "speed" not in marathon_goals
+    assert [c.name for c in sprint.endpoint_constraints if c.name == "speed"] == []
+    assert [c.name for c in marathon.endpoint_constraints if c.name == "speed"] == ["speed"]
+    assert sprint.final_time_bounds == (0.15, 0.40)
+    # the speed term: − (1/v_ref) p_displacement / (tf − t0)
+    goal = sprint_goals["speed"]
+    x = np.zeros(sprint.n_states)
+    value = float(goal.function(x, x, [1.2], 0.0, 0.3)) * goal.weight
+    assert value == pytest.approx(-(1.2 / 0.3) / reduced.guess_speed, rel=1e-12)
+    # the energy term: CoT / (CoT(guess) / w_E), the marathon's CoT / CoT(guess)
+    assert sprint_goals["criterion"].weight == pytest.approx(
+        marathon_goals["criterion"].weight * reduced.energy_weight, rel=1e-12)
+
+
+def _entry(speed, cost):
+    return {"speed_m_per_s": speed, "cost_j_per_kg_m": cost, "body_mass_kg": 62.0,
+            "status": "Solve_Succeeded", "max_constraint_violation": 1e-6,
+            "iterations": 100, "solve_seconds": 60.0}
+
+
+def test_checks_and_table_from_a_summary():
+    sims = {"1": _entry(5.0, 6.0), "2": _entry(3.33, 4.0), "3": _entry(5.2, 6.1),
+            "4": _entry(3.33, 3.9), "5": _entry(5.1, 6.0), "6": _entry(3.33, 3.95),
+            "7": _entry(5.0, 6.0), "8": _entry(3.33, 4.1)}
+    result = checks(sims)
+    assert result["sim3_speed_ge_sim1"] and result["sim7_speed_ge_sim1"]
+    assert result["sim4_cost_le_sim2"] and not result["sim8_cost_le_sim2"]
+    assert result["sim3_speed_gt_sim5"] and result["sim4_cost_lt_sim6"]
+    assert result["sim7_speed_gt_sim9"] is None and result["sim8_cost_lt_sim10"] is None
+    assert result["all_converged"]
+    sims["6"]["max_constraint_violation"] = 2e-4
+    assert not checks(sims)["all_converged"]
+    assert set(CHECKS) <= set(result)
+    rows = table_rows(sims)
+    assert rows[4][:5] == ["5", "sprint", "from SIM 4", "1", "MARATHON_SKEL"]
+    assert rows[6][:5] == ["7", "sprint", "1", "[1, 1.2]", "SPRINT_MUSC"]
+    assert rows[0][5:7] == ["5.00", "6.00"]
+    assert rows[9][5:] == ["—"] * 6  # SIM 10 not in the summary
+
+
+def test_cli_lists_the_scenario_and_rejects_bad_simulations(capsys):
+    from staticdyn.cli import build_parser
+
+    parser = build_parser()
+    args = parser.parse_args(["scenario", "sprint-marathon", "--sims", "1,2", "--out", "x"])
+    assert args.sims == [1, 2] and args.model == "moco_2d_gait"
+    with pytest.raises(SystemExit):
+        parser.parse_args(["scenario", "sprint-marathon", "--sims", "0,12", "--out", "x"])
+    assert "SIM numbers are 1-10" in capsys.readouterr().err
+
+
+def test_reduced_generic_sprint_and_marathon(reduced, tmp_path):
+    """SIM 1 and SIM 2 on 10 intervals, rigid tendons, one exact-Hessian solve each: both
+    converge, the marathon keeps 3.33 m/s, the sprint runs faster within its step-time range,
+    and the directory has the summary the issue specifies."""
+    from staticdyn.scenarios.sprint_marathon.report import run_sprint_marathon
+
+    study = replace(reduced, running=replace(reduced.running, quasi_newton_stage=None))
+    out = tmp_path / "sprint"
+    summary = run_sprint_marathon(study, out, [1, 2], progress=False)
+    written = json.loads((out / "summary.json").read_text())
+    assert written["sims"].keys() == {"1", "2"}
+    keys = {"task", "design", "speed_m_per_s", "cost_j_per_kg_m", "body_mass_kg", "status",
+            "iterations", "solve_seconds", "max_constraint_violation", "scale_factors",
+            "pcsa_factors"}
+    for entry in written["sims"].values():
+        assert keys <= entry.keys()
+        assert entry["max_constraint_violation"] <= 1e-4, entry["status"]
+    sprint, marathon = written["sims"]["1"], written["sims"]["2"]
+    assert marathon["speed_m_per_s"] == pytest.approx(3.33, rel=1e-5)
+    assert sprint["speed_m_per_s"] > marathon["speed_m_per_s"]
+    assert 0.15 - 1e-6 <= sprint["step_time_s"] <= 0.40 + 1e-6
+    assert sprint["cost_j_per_kg_m"] > 0 and marathon["cost_j_per_kg_m"] > 0
+    assert summary["checks"]["all_converged"]
+    for name in ("index.html", "speed_and_cost.png", "skeletons.png", "sim1/solution.sto",
+                 "sim2/solution.sto", "guess/solution.sto"):
+        assert (out / name).exists(), name
