@@ -153,3 +153,42 @@ def test_reduced_generic_sprint_and_marathon(reduced, tmp_path):
     for name in ("index.html", "speed_and_cost.png", "skeletons.png", "sim1/solution.sto",
                  "sim2/solution.sto", "guess/solution.sto"):
         assert (out / name).exists(), name
+
+
+def test_designs_free_in_their_box_or_fixed_at_a_crossed_value(reduced):
+    """MUSC free: the PCSA factors in [1, 1.2] with the volume constraint; a crossed SKEL
+    design: every scale factor's bounds collapsed onto the given values, the guess at them."""
+    from staticdyn.scenarios.running.problem import (
+        build_running_model,
+        running_musculoskeletal_model,
+        synthetic_guess,
+    )
+    from staticdyn.scenarios.sprint_marathon.problem import task_problem
+
+    guess = synthetic_guess(build_running_model(reduced.guess_spec()))
+    spec = reduced.task_spec("marathon")
+    base = running_musculoskeletal_model(spec)
+    muscles = reduced.design_space("MUSC", base)
+    assert muscles.names[:2] == ("pcsa/hamstrings", "pcsa/bifemsh") and muscles.size == 9
+    free = task_problem(reduced, build_running_model(spec, design=muscles), "marathon", 4.0,
+                        guess).problem
+    design = [v for v in free.parameters if v.name.startswith("/design/")]
+    assert [(v.lower, v.upper) for v in design] == [(1.0, 1.2)] * 9
+    assert "muscle_volume" in [c.name for c in free.endpoint_constraints]
+
+    skeleton = reduced.design_space("SKEL", base)
+    assert skeleton.size == 21  # 7 segments (left and right together) × (x, y, z)
+    values = np.linspace(0.85, 1.15, skeleton.size)
+    crossed = task_problem(reduced, build_running_model(reduced.task_spec("sprint"),
+                                                        design=skeleton), "sprint", 4.0,
+                           guess, fixed_design=values).problem
+    design = [v for v in crossed.parameters if v.name.startswith("/design/")]
+    assert [v.lower for v in design] == pytest.approx(values, abs=0)
+    assert [v.upper for v in design] == pytest.approx(values, abs=0)
+    given = dict(zip(crossed.guess.parameter_names, crossed.guess.parameters, strict=True))
+    assert [given[v.name] for v in design] == pytest.approx(values, abs=0)
+    assert "muscle_volume" not in [c.name for c in crossed.endpoint_constraints]
+    with pytest.raises(ValueError, match="fixed_design: 3 values"):
+        task_problem(reduced, build_running_model(reduced.task_spec("sprint"),
+                                                  design=skeleton), "sprint", 4.0, guess,
+                     fixed_design=np.ones(3))

@@ -148,7 +148,7 @@ def _figures(directory: Path, results: dict[int, SimulationResult]) -> list[str]
             axes[0].text(0.6 * k, 1.55, label, ha="center")
             coordinates = results[number].metrics["outputs"].coordinates
             middle = coordinates.iloc[[len(coordinates) // 2]]
-            pose = middle[list(model.coordinate_names)].to_numpy()
+            pose = middle[list(model.coordinate_names)].to_numpy(copy=True)
             pose[0, model.coordinate_index("pelvis_tx")] = 0.0
             draw_stick_figure(axes[1], model, body_origins(model, pose)[0], offset=1.0 * k)
             axes[1].text(1.0 * k, 1.55, f"SIM {number}", ha="center")

@@ -17,10 +17,20 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from staticdyn.ocp.solution import DynamicSolution
-from staticdyn.scenarios.running.problem import RunningModel, build_running_model
+from staticdyn.scenarios.running.problem import (
+    RunningModel,
+    build_running_model,
+    running_musculoskeletal_model,
+)
 from staticdyn.scenarios.running.solve import CommonGuess, common_guess
-from staticdyn.scenarios.sprint_marathon.problem import simulation_metrics, task_problem
+from staticdyn.scenarios.sprint_marathon.problem import (
+    design_values,
+    simulation_metrics,
+    task_problem,
+)
 from staticdyn.scenarios.sprint_marathon.spec import (
     SIMULATIONS,
     Simulation,
@@ -34,7 +44,10 @@ CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """One simulation's solve and what it means."""
+    """One simulation's solve and what it means: ``running`` is the plain model of its
+    design (the generic one for GEN); ``scale_factors`` (``<segment>/<axis>``) and
+    ``pcsa_factors`` (``<muscle>``, left and right together) its design, ``design_values``
+    the design vector (empty for GEN)."""
 
     simulation: Simulation
     solution: DynamicSolution
@@ -43,6 +56,7 @@ class SimulationResult:
     wall_seconds: float
     scale_factors: dict[str, float] = field(default_factory=dict)
     pcsa_factors: dict[str, float] = field(default_factory=dict)
+    design_values: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def converged(self) -> bool:
@@ -71,34 +85,37 @@ def required_simulations(numbers: Sequence[int]) -> list[int]:
     return sorted(wanted)
 
 
-def _design_unavailable(simulation: Simulation) -> None:
-    if simulation.design != "GEN":
-        raise NotImplementedError(
-            f"SIM {simulation.number} ({simulation.label}): the design parameters "
-            "(staticdyn.model.design) are not in this build")
-
-
 def solve_simulation(study: SprintMarathonSpec, simulation: Simulation, common: CommonGuess,
                      results: dict[int, SimulationResult], *,
                      mesh_intervals: int | None = None, log_directory: Path | None = None,
                      progress: bool = False) -> SimulationResult:
-    """One simulation from the solution it derives from (``results``) or the common guess."""
-    _design_unavailable(simulation)
+    """One simulation from the solution it derives from (``results``) or the common guess,
+    its design free in its box or fixed at the simulation it is crossed from."""
     started = wallclock.perf_counter()
-    running = build_running_model(study.task_spec(simulation.task))
+    spec = study.task_spec(simulation.task, warm=simulation.start_from is not None)
+    space = study.design_space(simulation.design, running_musculoskeletal_model(spec))
+    running = build_running_model(spec, design=space)
     guess = common.guess if simulation.start_from is None \
         else results[simulation.start_from].solution.to_guess()
+    fixed = None if simulation.design_from is None \
+        else results[simulation.design_from].design_values
     gait = task_problem(study, running, simulation.task, common.scales["mincot"], guess,
-                        name=f"sim{simulation.number}-{simulation.task}")
-    spec = running.spec
+                        name=f"sim{simulation.number}-{simulation.task}", fixed_design=fixed)
     solution = gait.solve(mesh_intervals or study.mesh_intervals,
                           max_iterations=spec.max_iterations, tolerance=spec.tolerance,
                           constraint_tolerance=spec.tolerance, progress=progress,
                           log_file=None if log_directory is None
                           else Path(log_directory) / f"sim{simulation.number}_ipopt.log")
-    metrics = simulation_metrics(running, solution)
-    return SimulationResult(simulation, solution, running, metrics,
-                            wallclock.perf_counter() - started)
+    plain, metrics = simulation_metrics(running, solution)
+    values = design_values(running, solution)
+    table = space.table(values) if space is not None else {}
+    scale_factors = {k.removeprefix("scale/"): v for k, v in table.items()
+                     if k.startswith("scale/")}
+    pcsa_factors = {k.removeprefix("pcsa/"): v for k, v in table.items()
+                    if k.startswith("pcsa/")}
+    return SimulationResult(simulation, solution, plain, metrics,
+                            wallclock.perf_counter() - started, scale_factors, pcsa_factors,
+                            values)
 
 
 def run_simulations(study: SprintMarathonSpec | None = None,

@@ -13,9 +13,13 @@ Units: kg, m, s, W.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from staticdyn.scenarios.running.spec import RunningSpec
+
+if TYPE_CHECKING:
+    from staticdyn.model.design import DesignSpace
+    from staticdyn.model.model import Model
 
 __all__ = ["DESIGNS", "SIMULATIONS", "TASKS", "Simulation", "SprintMarathonSpec"]
 
@@ -80,7 +84,10 @@ class SprintMarathonSpec:
     running : the running scenario's model and problem settings (moco_2d_gait, compliant
         tendons, three contact spheres per foot, Umberger 2003 + 1.93 W/kg, the two-stage
         solve); its ``speed``, ``step_time_range`` and ``mesh_intervals`` are set per task
-        from the fields below.
+        from the fields below. Its exact-Hessian stage starts with IPOPT's bound push 1e-8
+        (``polish_ipopt``): with the default 1e-2 the marathon's stage started 5 % above the
+        L-BFGS stage's objective and diverged (infeasibility 100-180, measured at 30
+        intervals); with 1e-8 it converged in 67 iterations.
     marathon_speed : the marathon's imposed mean speed, m/s (seed: 3.33).
     guess_speed : the speed of the synthetic running step and of the common guess (MinAct on
         ``running.guess_mesh_intervals``), m/s.
@@ -91,11 +98,19 @@ class SprintMarathonSpec:
         CoT / CoT(guess) (reading note: 1e-3), v_ref = ``guess_speed``.
     mesh_intervals : Hermite-Simpson intervals of the ten simulations.
     scale_bounds : per-segment scale factor box (seed: [0.8, 1.2]).
+    scale_axes : the scaled body axes (seed: x, y, z; on the planar model z changes only the
+        segments' masses and inertias).
     pcsa_bounds : per-muscle PCSA factor box (seed: [1, 1.2]).
     volume_increase : bound on the total muscle volume increase (seed: 5 %).
+    warm_start_quasi_newton : solve SIM 3-10 (each from a converged solution) in the running
+        scenario's two stages (L-BFGS, then exact Hessian); False: one exact-Hessian solve.
+    warm_start_ipopt : IPOPT settings of SIM 3-10's solves: a small barrier and IPOPT's
+        bound push 1e-8 instead of 1e-2 (the default moves a start at its bounds 1 % inside,
+        i.e. away from the solution it starts from).
     """
 
-    running: RunningSpec = field(default_factory=lambda: RunningSpec(speed=3.33))
+    running: RunningSpec = field(default_factory=lambda: RunningSpec(
+        speed=3.33, polish_ipopt={"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}))
     marathon_speed: float = 3.33
     guess_speed: float = 3.33
     sprint_step_time_range: tuple[float, float] = (0.15, 0.40)
@@ -103,21 +118,48 @@ class SprintMarathonSpec:
     energy_weight: float = 1e-3
     mesh_intervals: int = 30
     scale_bounds: tuple[float, float] = (0.8, 1.2)
+    scale_axes: str = "xyz"
     pcsa_bounds: tuple[float, float] = (1.0, 1.2)
     volume_increase: float = 0.05
+    warm_start_quasi_newton: bool = False
+    warm_start_ipopt: dict[str, Any] = field(default_factory=lambda: {
+        "mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8})
 
-    def task_spec(self, task: str) -> RunningSpec:
+    def task_spec(self, task: str, warm: bool = False) -> RunningSpec:
         """The running spec of ``task``'s problem: the sprint's speed free, the marathon's
-        imposed; each its step-time range and the study's mesh."""
+        imposed; each its step-time range and the study's mesh. ``warm``: started from
+        another simulation's solution (SIM 3-10): one exact-Hessian solve with
+        :attr:`warm_start_ipopt` unless :attr:`warm_start_quasi_newton`."""
         if task == "sprint":
-            return replace(self.running, speed=None,
+            spec = replace(self.running, speed=None,
                            step_time_range=tuple(self.sprint_step_time_range),
                            mesh_intervals=self.mesh_intervals)
-        if task == "marathon":
-            return replace(self.running, speed=self.marathon_speed,
+        elif task == "marathon":
+            spec = replace(self.running, speed=self.marathon_speed,
                            step_time_range=tuple(self.marathon_step_time_range),
                            mesh_intervals=self.mesh_intervals)
-        raise ValueError(f"task must be one of {TASKS}, not {task!r}")
+        else:
+            raise ValueError(f"task must be one of {TASKS}, not {task!r}")
+        if warm and not self.warm_start_quasi_newton:
+            spec = replace(spec, quasi_newton_stage=None,
+                           ipopt={**spec.ipopt, **self.warm_start_ipopt})
+        return spec
+
+    def design_space(self, design: str, model: Model) -> DesignSpace | None:
+        """The design parameters of ``design`` on ``model`` (the running scenario's model):
+        SKEL, three scale factors (x, y, z) per segment of every body, left and right
+        together, in :attr:`scale_bounds`; MUSC, one PCSA factor per muscle, left and right
+        together, in :attr:`pcsa_bounds`; GEN, None."""
+        from staticdyn.model.design import DesignSpace
+
+        if design == "GEN":
+            return None
+        if design == "SKEL":
+            return DesignSpace.skeleton(model, scale_bounds=tuple(self.scale_bounds),
+                                        axes=self.scale_axes)
+        if design == "MUSC":
+            return DesignSpace.strength(model, pcsa_bounds=tuple(self.pcsa_bounds))
+        raise ValueError(f"design must be one of {DESIGNS}, not {design!r}")
 
     def guess_spec(self) -> RunningSpec:
         """The running spec of the common guess (the running scenario's, at ``guess_speed``)."""
