@@ -95,7 +95,10 @@ def gait_outputs(layout: GaitLayout, solution: DynamicSolution,
         "skeletal_dynamics")
     if skeletal is not None:
         # the problem's own residual: ligament and other passive torques included
-        (residual,) = evaluate_frames(skeletal.function, x, u, np.zeros((len(x), 0)),
+        # at the solution's parameters (its design, when the problem has one: p[:n_design])
+        values = np.array(list(solution.parameters.values()), dtype=float)
+        p = np.tile(values[:skeletal.function.numel_in(2)], (len(x), 1))
+        (residual,) = evaluate_frames(skeletal.function, x, u, p,
                                       np.asarray(solution.time, dtype=float)[:, None])[:1]
     index = pd.Index(solution.time, name="time")
     coordinates = list(model.coordinate_names)

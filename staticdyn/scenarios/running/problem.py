@@ -171,7 +171,8 @@ def criterion_integrands(layout: GaitLayout, spec: RunningSpec) -> dict[str, cas
     muscles = outputs["metabolic_rate"] - basal_rate(mass)
     gross = muscles + spec.standing_rate * mass
     _, _, a = layout.split_states(x)
-    f0 = layout.of_design(vector(list(muscle_values(model, "max_isometric_force"))), p)
+    f0 = muscle_values(model, "max_isometric_force")  # (n,) floats, or an SX column
+    f0 = layout.of_design(f0 if isinstance(f0, SX) else vector(list(f0)), p)
     stress = spec.specific_tension * 1e-6 * outputs["muscle_force"] / f0  # MPa
     return {"mincot": casadi.Function("mincot_rate", [x, u, p, t], [gross]),
             "minact": casadi.Function("minact_rate", [x, u, p, t], [casadi.sumsqr(a)]),

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from staticdyn.gait.elements import design_volume_constraint, gait_variables
+from staticdyn.gait.elements import design_volume_constraint
 from staticdyn.gait.outputs import gait_outputs
 from staticdyn.gait.problems import GaitProblem
 from staticdyn.ocp.problem import Guess
@@ -101,12 +101,8 @@ def numeric_running_model(running: RunningModel, values: np.ndarray) -> RunningM
     layout = running.layout
     if layout.designed is None:
         return running
-    spec = running.spec
-    model = layout.numeric_model(values)
-    states, controls, plain = gait_variables(model, spec.coordinate_bounds(),
-                                             tendon=spec.tendon)
-    return RunningModel(spec, plain, tuple(states), tuple(controls), running.passive,
-                        criterion_integrands(plain, spec))
+    plain = layout.at(values)
+    return replace(running, layout=plain, integrands=criterion_integrands(plain, running.spec))
 
 
 def simulation_metrics(running: RunningModel, solution: DynamicSolution
