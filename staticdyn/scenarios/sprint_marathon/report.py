@@ -145,16 +145,17 @@ def _figures(directory: Path, results: dict[int, SimulationResult]) -> list[str]
             q = np.zeros((1, model.n_coordinates))
             q[0, model.coordinate_index("pelvis_ty")] = 1.0
             draw_stick_figure(axes[0], model, body_origins(model, q)[0], offset=0.6 * k)
-            axes[0].text(0.6 * k, 1.55, label, ha="center")
+            axes[0].text(0.6 * k, 1.2, label, ha="center")
             coordinates = results[number].metrics["outputs"].coordinates
             middle = coordinates.iloc[[len(coordinates) // 2]]
             pose = middle[list(model.coordinate_names)].to_numpy(copy=True)
             pose[0, model.coordinate_index("pelvis_tx")] = 0.0
             draw_stick_figure(axes[1], model, body_origins(model, pose)[0], offset=1.0 * k)
-            axes[1].text(1.0 * k, 1.55, f"SIM {number}", ha="center")
+            axes[1].text(1.0 * k, 1.2, f"SIM {number}", ha="center")
         for ax, title in zip(axes, ("neutral pose", "mid-step pose of its own simulation"),
                              strict=True):
             ax.set_aspect("equal")
+            ax.set_ylim(-0.1, 1.3)
             ax.set_title(title)
             ax.set_xlabel("m")
         figure.suptitle("Skeletons (right side red, left blue)")
