@@ -84,10 +84,12 @@ class SprintMarathonSpec:
     running : the running scenario's model and problem settings (moco_2d_gait, compliant
         tendons, three contact spheres per foot, Umberger 2003 + 1.93 W/kg, the two-stage
         solve); its ``speed``, ``step_time_range`` and ``mesh_intervals`` are set per task
-        from the fields below. Its exact-Hessian stage starts with IPOPT's bound push 1e-8
-        (``polish_ipopt``): with the default 1e-2 the marathon's stage started 5 % above the
-        L-BFGS stage's objective and diverged (infeasibility 100-180, measured at 30
-        intervals); with 1e-8 it converged in 67 iterations.
+        from the fields below. Its exact-Hessian stage starts where the L-BFGS stage ended
+        (``polish_ipopt``): IPOPT's bound push 1e-8 (with the default 1e-2 the marathon's
+        stage started 5 % above the L-BFGS stage's objective) and the adaptive barrier
+        capped at ``mu_max`` 1e-4 (uncapped, it rose from 1e-6 to 0.04 in the second
+        iteration and the stage diverged: infeasibility 1-180, measured at 30 intervals,
+        the marathon with the default bound push, the sprint with 1e-8).
     marathon_speed : the marathon's imposed mean speed, m/s (seed: 3.33).
     guess_speed : the speed of the synthetic running step and of the common guess (MinAct on
         ``running.guess_mesh_intervals``), m/s.
@@ -104,13 +106,14 @@ class SprintMarathonSpec:
     volume_increase : bound on the total muscle volume increase (seed: 5 %).
     warm_start_quasi_newton : solve SIM 3-10 (each from a converged solution) in the running
         scenario's two stages (L-BFGS, then exact Hessian); False: one exact-Hessian solve.
-    warm_start_ipopt : IPOPT settings of SIM 3-10's solves: a small barrier and IPOPT's
-        bound push 1e-8 instead of 1e-2 (the default moves a start at its bounds 1 % inside,
-        i.e. away from the solution it starts from).
+    warm_start_ipopt : IPOPT settings of SIM 3-10's solves: a small barrier, capped (as
+        ``running.polish_ipopt``), and IPOPT's bound push 1e-8 instead of 1e-2 (the default
+        moves a start at its bounds 1 % inside, away from the solution it starts from).
     """
 
     running: RunningSpec = field(default_factory=lambda: RunningSpec(
-        speed=3.33, polish_ipopt={"mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8}))
+        speed=3.33, polish_ipopt={"mu_init": 1e-6, "mu_max": 1e-4, "bound_push": 1e-8,
+                                  "bound_frac": 1e-8}))
     marathon_speed: float = 3.33
     guess_speed: float = 3.33
     sprint_step_time_range: tuple[float, float] = (0.15, 0.40)
@@ -123,7 +126,7 @@ class SprintMarathonSpec:
     volume_increase: float = 0.05
     warm_start_quasi_newton: bool = False
     warm_start_ipopt: dict[str, Any] = field(default_factory=lambda: {
-        "mu_init": 1e-6, "bound_push": 1e-8, "bound_frac": 1e-8})
+        "mu_init": 1e-6, "mu_max": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8})
 
     def task_spec(self, task: str, warm: bool = False) -> RunningSpec:
         """The running spec of ``task``'s problem: the sprint's speed free, the marathon's
