@@ -1,7 +1,7 @@
 """The sprint vs marathon scenario (issue 16, seed ``sprint_marathon_specialization.txt``):
 the seed's table as data, the two tasks' problems (the sprint's speed term, the marathon's
 imposed speed), the checks and the table from a summary, the CLI, and a reduced end-to-end
-run of the generic body's two simulations (rigid tendons, coarse meshes)."""
+chain of SIM 1 and SIM 7 (rigid tendons, coarse meshes)."""
 
 from __future__ import annotations
 
@@ -28,15 +28,19 @@ def test_the_ten_simulations_are_the_seeds_table():
                     (8, "marathon", "MUSC", None, "MARATHON_MUSC"),
                     (9, "sprint", "MUSC", 8, "MARATHON_MUSC"),
                     (10, "marathon", "MUSC", 7, "SPRINT_MUSC")]
-    # each warm start is the generic body's solution of the same task
+    # warm starts: the generic body's solution of the same task, or for a crossed
+    # skeleton the solution on that skeleton
     for s in SIMULATIONS[2:]:
-        assert s.start_from == (1 if s.task == "sprint" else 2)
+        crossed_skeleton = s.design == "SKEL" and s.design_from is not None
+        assert s.start_from == (s.design_from if crossed_skeleton
+                                else 1 if s.task == "sprint" else 2)
     assert [s.free_design for s in SIMULATIONS] == [False, False, True, True, False, False,
                                                    True, True, False, False]
 
 
 def test_required_simulations_close_over_warm_starts_and_crossed_designs():
-    assert required_simulations([5]) == [1, 2, 4, 5]
+    assert required_simulations([5]) == [2, 4, 5]
+    assert required_simulations([6]) == [1, 3, 6]
     assert required_simulations([10]) == [1, 2, 7, 10]
     assert required_simulations([1]) == [1]
     with pytest.raises(ValueError, match="unknown simulations \\[11\\]"):
@@ -60,8 +64,9 @@ def test_task_specs():
 @pytest.fixture(scope="module")
 def reduced():
     """The study with rigid tendons (4 times faster solves than compliant), coarse meshes."""
-    running = RunningSpec(speed=3.33, tendon="rigid", guess_mesh_intervals=10)
-    return SprintMarathonSpec(running=running, mesh_intervals=10)
+    study = SprintMarathonSpec()
+    running = replace(study.running, tendon="rigid", guess_mesh_intervals=8)
+    return replace(study, running=running, mesh_intervals=8)
 
 
 def test_sprint_problem_maximises_the_mean_speed_and_frees_it(reduced):
@@ -127,31 +132,40 @@ def test_cli_lists_the_scenario_and_rejects_bad_simulations(capsys):
     assert "SIM numbers are 1-10" in capsys.readouterr().err
 
 
-def test_reduced_generic_sprint_and_marathon(reduced, tmp_path):
-    """SIM 1 and SIM 2 on 10 intervals, rigid tendons, one exact-Hessian solve each: both
-    converge, the marathon keeps 3.33 m/s, the sprint runs faster within its step-time range,
-    and the directory has the summary the issue specifies."""
+def test_reduced_sprint_then_the_stronger_sprint(reduced, tmp_path):
+    """SIM 7 (PCSA free) and the SIM 1 it starts from, on 8 intervals with rigid tendons:
+    both converge; SIM 7 starts at SIM 1's solution, a feasible point of its box, so its
+    objective is no higher; its PCSA factors are in [1, 1.2] with the muscle volume ≤ +5 %;
+    the directory has the summary the issue specifies."""
+    from staticdyn.model.builtin import load_model
     from staticdyn.scenarios.sprint_marathon.report import run_sprint_marathon
 
-    study = replace(reduced, running=replace(reduced.running, quasi_newton_stage=None))
     out = tmp_path / "sprint"
-    summary = run_sprint_marathon(study, out, [1, 2], progress=False)
+    summary = run_sprint_marathon(reduced, out, [7], progress=False)
     written = json.loads((out / "summary.json").read_text())
-    assert written["sims"].keys() == {"1", "2"}
+    assert written["sims"].keys() == {"1", "7"}
     keys = {"task", "design", "speed_m_per_s", "cost_j_per_kg_m", "body_mass_kg", "status",
             "iterations", "solve_seconds", "max_constraint_violation", "scale_factors",
             "pcsa_factors"}
     for entry in written["sims"].values():
         assert keys <= entry.keys()
-        assert entry["max_constraint_violation"] <= 1e-4, entry["status"]
-    sprint, marathon = written["sims"]["1"], written["sims"]["2"]
-    assert marathon["speed_m_per_s"] == pytest.approx(3.33, rel=1e-5)
-    assert sprint["speed_m_per_s"] > marathon["speed_m_per_s"]
-    assert 0.15 - 1e-6 <= sprint["step_time_s"] <= 0.40 + 1e-6
-    assert sprint["cost_j_per_kg_m"] > 0 and marathon["cost_j_per_kg_m"] > 0
-    assert summary["checks"]["all_converged"]
-    for name in ("index.html", "speed_and_cost.png", "skeletons.png", "sim1/solution.sto",
-                 "sim2/solution.sto", "guess/solution.sto"):
+        assert entry["status"] == "Solve_Succeeded"
+        assert entry["max_constraint_violation"] <= 1e-4
+        assert entry["cost_j_per_kg_m"] > 0
+    generic, strong = written["sims"]["1"], written["sims"]["7"]
+    assert strong["objective"] <= generic["objective"] + 1e-6
+    assert 0.15 - 1e-6 <= generic["step_time_s"] <= 0.40 + 1e-6
+    assert generic["speed_m_per_s"] > 3.33  # faster than the common guess it started from
+    factors = strong["pcsa_factors"]
+    assert len(factors) == 9 and all(1 - 1e-8 <= f <= 1.2 + 1e-8 for f in factors.values())
+    muscles = load_model("moco_2d_gait").muscles
+    volume = [m.max_isometric_force * m.parameters["optimal_fiber_length"] for m in muscles]
+    changed = [v * factors[m.name[:-2]] for v, m in zip(volume, muscles, strict=True)]
+    assert sum(changed) / sum(volume) - 1 <= reduced.volume_increase + 1e-6
+    assert strong["body_mass_kg"] == pytest.approx(generic["body_mass_kg"], rel=1e-12)
+    assert summary["checks"]["sim7_speed_ge_sim1"] is not None
+    for name in ("index.html", "speed_and_cost.png", "skeletons.png", "pcsa_changes.png",
+                 "sim1/solution.sto", "sim7/solution.sto", "guess/solution.sto"):
         assert (out / name).exists(), name
 
 

@@ -4,9 +4,11 @@
    running step, :func:`staticdyn.scenarios.running.solve.common_guess`) at the study's
    ``guess_speed``; its CoT scales both tasks' energy terms.
 2. SIM 1 (sprint) and SIM 2 (marathon) on the generic body from the common guess.
-3. Every other simulation from the generic body's solution of its task (SIM 1 for sprints,
-   SIM 2 for marathons: :attr:`Simulation.start_from`), with its design free in its box or
-   fixed at the simulation it is crossed from (:attr:`Simulation.design_from`).
+3. Every other simulation from the solution named by :attr:`Simulation.start_from` (the
+   generic body's of its task; for a crossed skeleton the one on that skeleton), with its
+   design free in its box or fixed at the simulation it is crossed from
+   (:attr:`Simulation.design_from`): one exact-Hessian solve from a solution of the same
+   task, the two stages from the other task's.
 """
 
 from __future__ import annotations
@@ -92,7 +94,9 @@ def solve_simulation(study: SprintMarathonSpec, simulation: Simulation, common: 
     """One simulation from the solution it derives from (``results``) or the common guess,
     its design free in its box or fixed at the simulation it is crossed from."""
     started = wallclock.perf_counter()
-    spec = study.task_spec(simulation.task, warm=simulation.start_from is not None)
+    same_task = simulation.start_from is not None \
+        and results[simulation.start_from].simulation.task == simulation.task
+    spec = study.task_spec(simulation.task, warm=same_task)
     space = study.design_space(simulation.design, running_musculoskeletal_model(spec))
     running = build_running_model(spec, design=space)
     guess = common.guess if simulation.start_from is None \

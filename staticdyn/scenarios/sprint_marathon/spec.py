@@ -59,15 +59,19 @@ class Simulation:
 
 
 #: The seed's table (reading note), in its order. Warm starts: SIM 1 and 2 from the common
-#: guess; every other sprint from SIM 1, every other marathon from SIM 2 (the generic body's
-#: solution of the same task: a feasible point of each box).
+#: guess; the free designs (SIM 3, 4, 7, 8) and the crossed muscles (SIM 9, 10) from the
+#: generic body's solution of the same task (SIM 1 for sprints, SIM 2 for marathons: a
+#: feasible point of each box, the same geometry); the crossed skeletons from the solution
+#: on that skeleton (SIM 5 from SIM 4, SIM 6 from SIM 3): the generic body's motion does not
+#: fit another skeleton (SIM 6 from SIM 2 started 7e3 infeasible and was still 23 after 400
+#: iterations, measured).
 SIMULATIONS: tuple[Simulation, ...] = (
     Simulation(1, "sprint", "GEN", None, None, "GEN"),
     Simulation(2, "marathon", "GEN", None, None, "GEN"),
     Simulation(3, "sprint", "SKEL", None, 1, "SPRINT_SKEL"),
     Simulation(4, "marathon", "SKEL", None, 2, "MARATHON_SKEL"),
-    Simulation(5, "sprint", "SKEL", 4, 1, "MARATHON_SKEL"),
-    Simulation(6, "marathon", "SKEL", 3, 2, "SPRINT_SKEL"),
+    Simulation(5, "sprint", "SKEL", 4, 4, "MARATHON_SKEL"),
+    Simulation(6, "marathon", "SKEL", 3, 3, "SPRINT_SKEL"),
     Simulation(7, "sprint", "MUSC", None, 1, "SPRINT_MUSC"),
     Simulation(8, "marathon", "MUSC", None, 2, "MARATHON_MUSC"),
     Simulation(9, "sprint", "MUSC", 8, 1, "MARATHON_MUSC"),
@@ -131,8 +135,10 @@ class SprintMarathonSpec:
     def task_spec(self, task: str, warm: bool = False) -> RunningSpec:
         """The running spec of ``task``'s problem: the sprint's speed free, the marathon's
         imposed; each its step-time range and the study's mesh. ``warm``: started from
-        another simulation's solution (SIM 3-10): one exact-Hessian solve with
-        :attr:`warm_start_ipopt` unless :attr:`warm_start_quasi_newton`."""
+        a solution of the same task (SIM 3, 4, 7-10): one exact-Hessian solve with
+        :attr:`warm_start_ipopt` unless :attr:`warm_start_quasi_newton`; else (SIM 1, 2
+        from the common guess, SIM 5, 6 from the other task's solution) the running
+        scenario's two stages."""
         if task == "sprint":
             spec = replace(self.running, speed=None,
                            step_time_range=tuple(self.sprint_step_time_range),
