@@ -114,6 +114,14 @@ def test_checks_and_table_from_a_summary():
     sims["6"]["max_constraint_violation"] = 2e-4
     assert not checks(sims)["all_converged"]
     assert set(CHECKS) <= set(result)
+    from staticdyn.scenarios.sprint_marathon.report import findings
+
+    sims["8"].update(started_from=2, objective=0.96)
+    sims["2"]["objective"] = 0.95
+    lines = findings({"sims": sims, "checks": checks(sims)})
+    assert ("SIM 8 cost 4.100 <= SIM 2 4.000 J/(kg m): FAILS — its objective 0.96000 is above "
+            "SIM 2's 0.95000, its starting point: a worse local optimum") in lines
+    assert lines[-1] == "NOT all simulations converged"
     rows = table_rows(sims)
     assert rows[4][:5] == ["5", "sprint", "from SIM 4", "1", "MARATHON_SKEL"]
     assert rows[6][:5] == ["7", "sprint", "1", "[1, 1.2]", "SPRINT_MUSC"]

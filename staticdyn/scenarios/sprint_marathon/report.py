@@ -224,8 +224,17 @@ def findings(summary: dict[str, Any]) -> list[str]:
             lines.append(f"SIM {a} vs SIM {b}: not run")
             continue
         unit = "m/s" if key == "speed_m_per_s" else "J/(kg m)"
-        lines.append(f"SIM {a} {key.split('_')[0]} {sims[str(a)][key]:.3f} {relation} SIM {b} "
-                     f"{sims[str(b)][key]:.3f} {unit}: {'holds' if result[name] else 'FAILS'}")
+        line = (f"SIM {a} {key.split('_')[0]} {sims[str(a)][key]:.3f} {relation} SIM {b} "
+                f"{sims[str(b)][key]:.3f} {unit}: {'holds' if result[name] else 'FAILS'}")
+        started = sims[str(a)].get("started_from")
+        if not result[name] and started == b and "objective" in sims[str(a)]:
+            # a free design started at the generic body's solution, feasible in its box
+            ours, theirs = sims[str(a)]["objective"], sims[str(b)]["objective"]
+            line += (f" — its objective {ours:.5f} is {'above' if ours > theirs else 'not above'}"
+                     f" SIM {b}'s {theirs:.5f}, its starting point"
+                     + (": a worse local optimum" if ours > theirs else
+                        ": the objective's other terms traded against this quantity"))
+        lines.append(line)
     lines.append("all simulations converged (violation ≤ 1e-4)" if result["all_converged"]
                  else "NOT all simulations converged")
     return lines
