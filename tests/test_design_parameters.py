@@ -293,3 +293,152 @@ def test_opensim_poses_a_scaled_model_as_model_at(generic, tmp_path):
     for k, muscle in enumerate(numeric.muscle_names):
         np.testing.assert_allclose(lengths[muscle].to_numpy(), ours[:, k], atol=1e-9,
                                    err_msg=muscle)
+
+
+def test_the_running_problem_at_the_nominal_design_is_the_generic_problem(generic):
+    """The running problem with PCSA factors free, evaluated at the nominal design: the same
+    dynamics, path constraints, endpoint constraints and weighted goal integrands (MinCoT per
+    kg) as the problem without a design; the design first in p, the displacement after it;
+    a fixed design fixes their bounds; the volume constraint is there."""
+    from staticdyn.scenarios.running.problem import (
+        build_running_model,
+        running_problem,
+        synthetic_guess,
+    )
+
+    spec = RunningSpec()
+    plain = build_running_model(spec)
+    space = DesignSpace.strength(generic)
+    with_design = build_running_model(spec, design=space)
+    guess = synthetic_guess(plain)
+    one = running_problem(plain, "mincot", 2.0, guess, staged=False).problem
+    two = running_problem(with_design, "mincot", 2.0, guess, staged=False).problem
+    assert two.parameter_names == (*(f"/design/{n}" for n in space.names), "displacement")
+    assert "muscle_volume" in [c.name for c in two.endpoint_constraints]
+    k = 40
+    x, u, t = two.guess.states[k], two.guess.controls[k], two.guess.time[k]
+    p1 = np.array([one.guess.parameters[-1]])
+    p2 = np.concatenate([space.nominal, p1])
+
+    def call(function, *arguments):
+        """function(x, u, p, t) or (x0, xf, u0, uf, p, t0, tf) with the p it takes (the first
+        k parameters, as the transcription passes them)."""
+        index = 2 if len(arguments) == 4 else 4
+        arguments = list(arguments)
+        arguments[index] = arguments[index][:function.numel_in(index)]
+        return np.asarray(function(*arguments), dtype=float)
+
+    np.testing.assert_allclose(call(two.dynamics, x, u, p2, t), call(one.dynamics, x, u, p1, t),
+                               rtol=1e-12, atol=1e-12)
+    for a, b in zip(two.path_constraints, one.path_constraints, strict=True):
+        np.testing.assert_allclose(call(a.function, x, u, p2, t), call(b.function, x, u, p1, t),
+                                   rtol=1e-11, atol=1e-9, err_msg=a.name)
+    for a, b in zip(two.goals, one.goals, strict=True):
+        np.testing.assert_allclose(a.weight * call(a.integrand, x, u, p2, t),
+                                   b.weight * call(b.integrand, x, u, p1, t), rtol=1e-12,
+                                   err_msg=a.name)
+    x0, xf = two.guess.states[0], two.guess.states[-1]
+    u0, uf = two.guess.controls[0], two.guess.controls[-1]
+    for a in two.endpoint_constraints:
+        b = next((c for c in one.endpoint_constraints if c.name == a.name), None)
+        if b is None:
+            assert a.name == "muscle_volume"
+            assert call(a.function, x0, xf, u0, uf, p2, 0.0, t).item() == pytest.approx(0.0,
+                                                                                       abs=1e-15)
+            continue
+        np.testing.assert_allclose(call(a.function, x0, xf, u0, uf, p2, 0.0, t),
+                                   call(b.function, x0, xf, u0, uf, p1, 0.0, t),
+                                   rtol=1e-12, atol=1e-12, err_msg=a.name)
+    values = np.linspace(1.0, 1.2, space.size)
+    fixed = running_problem(with_design, "minact", 1.0, guess, staged=False,
+                            design_values=values).problem
+    bounds = [(v.lower, v.upper) for v in fixed.parameters[:space.size]]
+    assert bounds == [(v, v) for v in values]
+    np.testing.assert_allclose(fixed.guess.parameters[:space.size], values)
+
+
+@pytest.fixture(scope="module")
+def gait2354():
+    from staticdyn.model.builtin import load_model
+
+    return load_model("subject01_gait2354")
+
+
+def test_custom_joint_translations_scale_with_the_parent(gait2354):
+    """gait2354's knee (a CustomJoint whose translations are functions of the knee angle):
+    with the femur scaled (1.1, 0.9, 1.05) the knee's p_FM is s ∘ p_FM at every angle; the
+    pelvis' translations are degrees of freedom (identity functions) and stay unscaled."""
+    from staticdyn.model.multibody import joint_transform
+
+    s = (1.1, 0.9, 1.05)
+    space = DesignSpace(segments=(("femur", ("femur_r", "femur_l")),
+                                  ("pelvis", ("pelvis",))))
+    numeric = model_at(gait2354, space, [*s, 1.2, 1.2, 1.2])
+    knee, scaled = gait2354.joint_of_body("tibia_r"), numeric.joint_of_body("tibia_r")
+    for angle in np.deg2rad([-100.0, -45.0, -5.0, 0.0]):
+        q = {"knee_angle_r": casadi.SX(angle)}
+        before = np.asarray(casadi.evalf(joint_transform(knee, q)[1])).ravel()
+        after = np.asarray(casadi.evalf(joint_transform(scaled, q)[1])).ravel()
+        np.testing.assert_allclose(after, before * np.array(s), rtol=1e-14, atol=1e-15)
+        assert np.abs(before[:2]).min() > 0  # the knee translates in x and y
+    pelvis = numeric.joint_of_body("pelvis")
+    assert pelvis.transform_axes == gait2354.joint_of_body("pelvis").transform_axes
+
+
+@pytest.mark.opensim
+def test_opensim_poses_a_scaled_gait2354_as_model_at(gait2354, tmp_path):
+    """The 3-D gait2354 with its femurs, tibias and pelvis scaled non-uniformly, exported
+    with write_osim: OpenSim 4.6 puts every body origin where staticdyn does (the knee's
+    scaled translation functions included)."""
+    from opensim_reference import run_opensim, write_sto
+
+    from staticdyn.model.multibody import evaluate_frames
+    from staticdyn.model.osim import write_osim
+
+    space = DesignSpace(segments=(("femur", ("femur_r", "femur_l")),
+                                  ("tibia", ("tibia_r", "tibia_l")), ("pelvis", ("pelvis",))))
+    numeric = model_at(gait2354, space, [1.1, 0.9, 1.05, 0.85, 1.15, 1.0, 1.2, 0.8, 1.1])
+    osim = write_osim(numeric, tmp_path / "scaled.osim")
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-0.4, 0.4, (3, numeric.n_coordinates))
+    for k, c in enumerate(numeric.coordinates):
+        low, high = c.range
+        q[:, k] = np.clip(q[:, k], low, high)
+    sto = write_sto(tmp_path / "q.sto", np.arange(3) * 0.01,
+                    {name: q[:, k] for k, name in enumerate(numeric.coordinate_names)})
+    result = run_opensim({"task": "body_kinematics", "model": str(osim),
+                          "coordinates_sto": str(sto)}, tmp_path / "kinematics")
+    data = np.load(result["outputs"]["body_kinematics"])
+    origin, _, com, _ = evaluate_frames(forward_kinematics_function(numeric), q)
+    for body in numeric.body_names:
+        b, k = list(data["body_names"]).index(body), numeric.body_names.index(body)
+        np.testing.assert_allclose(data["position"][:, b], origin[:, 3 * k:3 * k + 3],
+                                   atol=1e-9, err_msg=body)
+        np.testing.assert_allclose(data["mass_center_position"][:, b], com[:, 3 * k:3 * k + 3],
+                                   atol=1e-9, err_msg=body)
+
+
+@pytest.mark.parametrize("name", ["gait10dof18musc", "subject01_gait2354"])
+def test_millard_and_thelen_muscles_take_designed_parameters(name):
+    """The rigid-tendon node function with Bhargava metabolics of a Millard2012 model and of a
+    Thelen2003 model: the nominal design gives the generic function, a random design the
+    function of model_at."""
+    from staticdyn.model.builtin import load_model
+
+    model = load_model(name)
+    space = DesignSpace(segments=DesignSpace.skeleton(model).segments,
+                        muscles=DesignSpace.strength(model).muscles)
+    designed = designed_model(model, space).model
+    values = np.random.default_rng(1).uniform(0.8, 1.2, space.size)
+    ours = node_function(designed, metabolics="bhargava2004", tendon="rigid")[0]
+    generic = node_function(model, metabolics="bhargava2004", tendon="rigid")[0]
+    numeric = node_function(model_at(model, space, values), metabolics="bhargava2004",
+                            tendon="rigid")[0]
+    rng = np.random.default_rng(0)
+    arguments = [rng.uniform(0.1, 0.5, generic.size_in(i)) for i in range(generic.n_in())]
+    for a, b in zip(_outputs(ours, [*arguments, space.nominal]), _outputs(generic, arguments),
+                    strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-11)
+    for a, b in zip(_outputs(ours, [*arguments, values]), _outputs(numeric, arguments),
+                    strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-10)

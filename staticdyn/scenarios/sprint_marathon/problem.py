@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 
-from staticdyn.gait.elements import design_volume_constraint
 from staticdyn.gait.outputs import gait_outputs
 from staticdyn.gait.problems import GaitProblem
 from staticdyn.ocp.problem import Guess
@@ -46,46 +45,23 @@ def task_problem(study: SprintMarathonSpec, running: RunningModel, task: str,
     ----------
     guess_cost : CoT of the common guess, J/(kg m): the energy term's scale.
     fixed_design : (n_design,) the design parameters fixed at these values (a crossed
-        design: their bounds collapsed onto them, the guess's set to them); None: free in
-        their box, with the muscle-volume constraint (≤ ``volume_increase``) where the
-        design has PCSA factors.
+        design; ``running_problem``'s ``design_values``); None: free in their box, with the
+        muscle-volume constraint (≤ ``volume_increase``) where the design has PCSA factors.
     """
     if task not in TASKS:
         raise ValueError(f"task must be one of {TASKS}, not {task!r}")
     layout = running.layout
-    if fixed_design is not None:
-        if layout.designed is None or np.size(fixed_design) != layout.n_design:
-            raise ValueError(f"fixed_design: {np.size(fixed_design)} values for a layout "
-                             f"with {layout.n_design} design parameters")
-        guess = _with_design(guess, layout.design_names, np.asarray(fixed_design, float))
+    if fixed_design is not None and (layout.designed is None
+                                     or np.size(fixed_design) != layout.n_design):
+        raise ValueError(f"fixed_design: {np.size(fixed_design)} values for a layout with "
+                         f"{layout.n_design} design parameters")
+    options = {"design_values": fixed_design, "max_volume_increase": study.volume_increase}
     if task == "sprint":
-        gait = running_problem(running, "mincot", guess_cost / study.energy_weight, guess,
-                               name=name or "sprint", speed_weight=1.0 / study.guess_speed)
-    else:
-        gait = running_problem(running, "mincot", guess_cost, guess, name=name or "marathon")
-    if layout.designed is None:
-        return gait
-    problem = gait.problem
-    if fixed_design is not None:
-        value = dict(zip(layout.design_names, map(float, fixed_design), strict=True))
-        parameters = [replace(v, lower=value[v.name], upper=value[v.name])
-                      if v.name in value else v for v in problem.parameters]
-        problem = replace(problem, parameters=parameters)
-    elif layout.designed.space.muscles:
-        problem = replace(problem, endpoint_constraints=(
-            *problem.endpoint_constraints,
-            design_volume_constraint(layout, study.volume_increase)))
-    return replace(gait, problem=problem)
-
-
-def _with_design(guess: Guess, names: tuple[str, ...], values: np.ndarray) -> Guess:
-    """``guess`` with its design parameters (``names``) set to ``values``."""
-    given = dict(zip(guess.parameter_names or (), guess.parameters
-                     if guess.parameters is not None else (), strict=True))
-    given.update(zip(names, map(float, values), strict=True))
-    return Guess(guess.time, guess.states, guess.controls,
-                 np.array(list(given.values()), dtype=float), guess.state_names,
-                 guess.control_names, tuple(given))
+        return running_problem(running, "mincot", guess_cost / study.energy_weight, guess,
+                               name=name or "sprint", speed_weight=1.0 / study.guess_speed,
+                               **options)
+    return running_problem(running, "mincot", guess_cost, guess, name=name or "marathon",
+                           **options)
 
 
 def design_values(running: RunningModel, solution: DynamicSolution) -> np.ndarray:
