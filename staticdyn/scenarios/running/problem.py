@@ -39,6 +39,7 @@ from staticdyn.gait.elements import (
     average_speed_constraint,
     design_variables,
     design_volume_constraint,
+    displacement_of,
     displacement_parameter,
     gait_dynamics,
     gait_variables,
@@ -60,6 +61,7 @@ from staticdyn.model.parametric import muscle_values
 from staticdyn.model.passive import ligament_torques_function
 from staticdyn.ocp.problem import (
     EndpointFunction,
+    EndpointGoal,
     Guess,
     IntegralGoal,
     OptimalControlProblem,
@@ -244,6 +246,16 @@ def criterion_values(running: RunningModel, time: np.ndarray, states: np.ndarray
             "energy": energy, "displacement": displacement}
 
 
+def _speed_goal(weight: float, displacement: EndpointFunction) -> EndpointGoal:
+    """− weight · d / (tf − t0): the mean speed, d the displacement parameter read by
+    ``displacement`` (:func:`~staticdyn.gait.elements.displacement_parameter`'s reader)."""
+    function = displacement.function
+    x0, xf = SX.sym("x0", function.numel_in(0)), SX.sym("xf", function.numel_in(1))
+    p, t0, tf = SX.sym("p", function.numel_in(2)), SX.sym("t0"), SX.sym("tf")
+    return EndpointGoal("speed", casadi.Function(
+        "mean_speed", [x0, xf, p, t0, tf], [-function(x0, xf, p, t0, tf) / (tf - t0)]), weight)
+
+
 def _duration_times(factor: float, n_states: int) -> EndpointFunction:
     x0, xf = SX.sym("x0", n_states), SX.sym("xf", n_states)
     p, t0, tf = SX.sym("p", 1), SX.sym("t0"), SX.sym("tf")
@@ -253,7 +265,7 @@ def _duration_times(factor: float, n_states: int) -> EndpointFunction:
 
 def running_problem(running: RunningModel, criterion: str, scale: float, guess: Guess,
                     *, name: str | None = None, staged: bool = True,
-                    design_values: np.ndarray | None = None,
+                    speed_weight: float = 0.0, design_values: np.ndarray | None = None,
                     max_volume_increase: float | None = 0.05) -> GaitProblem:
     """The predictive running step minimising ``criterion`` / ``scale`` + 0.001 ε_pas (+ the
     spec's two small regularizations), from ``guess``.
@@ -261,7 +273,9 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
     ``scale``: the criterion's value at the common guess (:func:`criterion_values`), so the
     scaled criterion is 1 there. ``staged``: solved after the spec's quasi-Newton stage
     (:attr:`RunningSpec.quasi_newton_stage`; the criteria's solves), else in one solve (the
-    common guess's).
+    common guess's). ``speed_weight`` (s/m): adds − speed_weight · v̄, v̄ = |Δr_com| /
+    (tf − t0) the mean speed (a sprint maximising it, with the spec's ``speed`` None: free);
+    0: no such term (the running scenario's criteria).
 
     With a design (``build_running_model(spec, design=...)``) the design parameters are free
     in their bounds, or fixed at ``design_values`` ((n_design,), a design from another solve);
@@ -306,6 +320,8 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         goals.append(IntegralGoal("accelerations", casadi.Function(
             "accelerations", [x, u, p, t], [casadi.sumsqr(qdd)]),
             spec.acceleration_regularization))
+    if speed_weight:
+        goals.append(_speed_goal(speed_weight, displacement))
     pelvis_tx = _value_path(model, "pelvis_tx")
     # a locked lumbar angle is held by its bounds (its speed and acceleration follow from the
     # dynamics defects; pairing the fixed angle in the symmetry constraint gives all-zero
@@ -323,10 +339,12 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         if layout.designed is not None and layout.designed.space.muscles \
         and max_volume_increase is not None else ()
     guess = with_tendon_force_guess(layout, guess)
+    guess_displacement = displacement_of(layout, guess) if spec.speed is None \
+        else spec.speed * (guess.time[-1] - guess.time[0])
     guess = _with_parameters(replace(guess, parameters=None, parameter_names=None)
                              if design_values is not None else guess,
-                             {**design, "displacement": spec.speed * (guess.time[-1]
-                                                                      - guess.time[0])})
+                             {**design, "displacement": guess_displacement})
+    speed = () if spec.speed is None else (average_speed_constraint(layout, spec.speed),)
     problem = OptimalControlProblem(
         name=name or f"running-{criterion}", states=states, controls=controls,
         parameters=[*design_variables(layout, design_values), parameter],
@@ -334,12 +352,12 @@ def running_problem(running: RunningModel, criterion: str, scale: float, guess: 
         path_constraints=(skeletal_residual(layout, ligaments=running.passive),
                           *((tendon_equilibrium(layout),) if layout.compliant_tendons else ())),
         goals=tuple(goals),
-        endpoint_constraints=(symmetry, average_speed_constraint(layout, spec.speed),
-                              definition, *volume),
+        endpoint_constraints=(symmetry, *speed, definition, *volume),
         initial_time=0.0, final_time=spec.step_time_bounds, guess=guess,
         derivative_controls=_derivative_controls(layout))
+    speed_text = "free speed" if spec.speed is None else f"{spec.speed} m/s"
     description = (f"Miller et al. 2012 running step, {criterion} criterion, "
-                   f"{spec.speed} m/s, step time in [{spec.step_time_bounds[0]:.3f}, "
+                   f"{speed_text}, step time in [{spec.step_time_bounds[0]:.3f}, "
                    f"{spec.step_time_bounds[1]:.3f}] s, {spec.model}")
     ipopt = {**spec.ipopt, **spec.criterion_ipopt.get(criterion, {})}
     stages: tuple = ()
