@@ -116,8 +116,8 @@ class SprintMarathonSpec:
     """
 
     running: RunningSpec = field(default_factory=lambda: RunningSpec(
-        model="moco_2d_gait", speed=3.33, polish_ipopt={"mu_init": 1e-6, "mu_max": 1e-4, "bound_push": 1e-8,
-                                  "bound_frac": 1e-8}))
+        model="moco_2d_gait", speed=3.33,
+        polish_ipopt={"mu_init": 1e-6, "mu_max": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8}))
     marathon_speed: float = 3.33
     guess_speed: float = 3.33
     sprint_step_time_range: tuple[float, float] = (0.15, 0.40)
