@@ -267,11 +267,11 @@ def test_batch_interrupted_by_ctrl_c_resumes_where_it_stopped(project, client):
     is done: the summary holds the finished trials, no half-written trial folder is left; run
     again, the batch runs only the others."""
     manifest = project / "long.csv"
-    # enough trials that the batch cannot finish them all before the signal reaches it: with
-    # the functions cached by earlier tests a worker runs a trial in ~0.05 s and its results
-    # can reach the client in a burst (8 and 30 trials both ended before the signal in a
-    # whole-suite run)
-    rows = [f"whole_{k},subject01_gait2354,{FILES},,,6,static," for k in range(120)]
+    # trials that the batch cannot finish before the signal reaches it: with the functions
+    # cached by earlier tests a worker runs an ideal-muscle trial in ~0.05 s and the results
+    # can reach the client in a burst (8, 30 and 120 of them ended before the signal in
+    # whole-suite runs on a loaded machine); FLV muscles with compliant tendons take ~1 s each
+    rows = [f"whole_{k},subject01_gait2354,{FILES},,,6,static,flv-compliant" for k in range(60)]
     manifest.write_text("\n".join([HEADER, *rows]) + "\n")
     out = project / "interrupted"
     process = subprocess.Popen([sys.executable, "-m", "staticdyn.cli", "batch", "--manifest",
