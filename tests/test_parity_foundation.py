@@ -170,20 +170,3 @@ def test_planar_model_paths_match_opensim_along_moco_reference(model_name, workd
     assert length_error <= 1e-4 and arm_error <= 1e-4
     assert length_error < 1e-9 and arm_error < 1e-9, (length_error, arm_error)
 
-
-def test_moving_points_follow_opensim_beyond_the_coordinate_range(workdir):
-    """OpenSim evaluates a MovingPathPoint's functions at its coordinate clamped to the range
-    (``MovingPathPoint::getLocation``): gait10dof18musc's rect_fem and vasti (moving points on
-    the tibia) with the knee swept past its 10° upper limit and below −120°: the same lengths.
-    The moment arms are not compared there: OpenSim's come from the points' velocities, which
-    use the unclamped functions' derivatives (inconsistent with its clamped lengths, 0.04 m
-    apart at 30°); staticdyn's are −∂l/∂q of the clamped length."""
-    model = load_model("gait10dof18musc")
-    knee = np.deg2rad(np.r_[np.linspace(-130.0, -110.0, 5), np.linspace(0.0, 30.0, 7)])
-    q = np.zeros((knee.size, model.n_coordinates))
-    q[:, model.coordinate_index("pelvis_ty")] = 0.95
-    q[:, model.coordinate_index("knee_angle_l")] = knee
-    q[:, model.coordinate_index("hip_flexion_l")] = np.deg2rad(-15.0)
-    length_error, _ = _compare_paths(model, np.arange(knee.size) * 0.01, q,
-                                     workdir / "paths_knee_beyond_range")
-    assert length_error < 1e-9, length_error

@@ -2,8 +2,13 @@
 
 The length is the sum of straight segments between the active path points in ground
 (fixed points; conditional points while their coordinate lies in range, with OpenSim's 1e-5
-tolerance; moving points at their spline locations). Moment arms are ``-∂l/∂q`` by automatic
-differentiation and the lengthening speed is ``(∂l/∂q)·q̇``. A smoothed variant of conditional
+tolerance; moving points at their spline locations). Beyond a coordinate's range OpenSim 4.6
+evaluates a moving point's functions at the coordinate clamped to the range
+(``MovingPathPoint::getLocation``); staticdyn does not (the splines extrapolate): a clamp is a
+kink at the range end, where running and sprinting problems have their knee bound active, and
+it moved their optima (docs/scenarios/running.md). Inside the ranges the two agree to
+rounding. Moment arms are ``-∂l/∂q`` by automatic differentiation and the lengthening speed is
+``(∂l/∂q)·q̇``. A smoothed variant of conditional
 points (a product of two logistic functions of the coordinate blends each point in) is there for
 use inside NLPs, where a switch would break the derivatives; it is off by default.
 """
@@ -25,18 +30,11 @@ SX = casadi.SX
 CONDITIONAL_TOLERANCE = 1.0e-5
 
 
-def _clamped(model: Model, coordinate: str, q_by_name: dict[str, SX]) -> SX:
-    """The coordinate's value clamped to its range, as OpenSim's ``MovingPathPoint::getLocation``
-    evaluates a moving point's functions (``SimTK::clamp(range_min, value, range_max)``)."""
-    low, high = model.coordinate(coordinate).range
-    return casadi.fmin(casadi.fmax(q_by_name[coordinate], low), high)
-
-
 def _point_in_ground(model: Model, point: PathPoint, q_by_name: dict[str, SX]) -> SX:
     s = symbolic(model)
     if point.kind == "moving":
         local = casadi.vertcat(*[
-            evaluate(function, _clamped(model, coordinate, q_by_name) if coordinate else SX(0))
+            evaluate(function, q_by_name[coordinate] if coordinate else SX(0))
             for function, coordinate in zip(point.functions, point.function_coordinates,
                                             strict=True)])
     else:
