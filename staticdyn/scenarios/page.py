@@ -4,10 +4,30 @@ the scenario's own tables) and its figures, the same page shape for every scenar
 from __future__ import annotations
 
 import html
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
-__all__ = ["figures_html", "scenario_page", "summary_table_html"]
+__all__ = ["figure_writer", "figures_html", "scenario_page", "summary_table_html"]
+
+
+def figure_writer(directory: Path) -> tuple[Callable[[Any, str], None], list[str]]:
+    """``(save, written)``: ``save(figure, name)`` writes a matplotlib figure as
+    ``directory/name`` (PNG, 100 dpi, atomically) and closes it; ``written`` lists the names
+    in the order saved (the page's figures)."""
+    import matplotlib.pyplot as plt
+
+    from staticdyn.atomic import atomic_path
+
+    written: list[str] = []
+
+    def save(figure, name: str) -> None:
+        with atomic_path(Path(directory) / name) as temporary:
+            figure.savefig(temporary, format="png", dpi=100)
+        plt.close(figure)
+        written.append(name)
+
+    return save, written
 
 
 def summary_table_html(summary: Mapping[str, Any]) -> str:

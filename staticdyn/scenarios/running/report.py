@@ -105,15 +105,9 @@ def _figures(directory: Path, running: RunningModel, results: dict[str, dict]) -
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from staticdyn.atomic import atomic_path
+    from staticdyn.scenarios.page import figure_writer
 
-    written: list[str] = []
-
-    def save(figure, name):
-        with atomic_path(directory / name) as temporary:
-            figure.savefig(temporary, format="png", dpi=100)
-        plt.close(figure)
-        written.append(name)
+    save, written = figure_writer(directory)
 
     # joint angles over the stride
     figure, axes = plt.subplots(1, 3, figsize=(13, 4))

@@ -123,16 +123,10 @@ def _figures(directory: Path, results: dict[int, SimulationResult]) -> list[str]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from staticdyn.atomic import atomic_path
+    from staticdyn.scenarios.page import figure_writer
     from staticdyn.stick_figure import body_origins, draw_stick_figure
 
-    written: list[str] = []
-
-    def save(figure, name):
-        with atomic_path(directory / name) as temporary:
-            figure.savefig(temporary, format="png", dpi=100)
-        plt.close(figure)
-        written.append(name)
+    save, written = figure_writer(directory)
 
     # the skeletons side by side: the generic body, then each optimized skeleton, at the
     # neutral pose (all coordinates 0, the pelvis 1 m up) and at its own mid-step pose
