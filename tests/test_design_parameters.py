@@ -269,8 +269,15 @@ def test_opensim_poses_a_scaled_model_as_model_at(generic, tmp_path):
     numeric = model_at(generic, space, [1.1, 1.1, 1.1, 0.9, 0.9, 0.9])
     osim = write_osim(numeric, tmp_path / "scaled.osim")
     rng = np.random.default_rng(3)
-    q = np.tile(np.deg2rad([-10.0, 0.0, 0.0, 30.0, -5.0, -60.0, -15.0, 10.0, -20.0, 12.0]),
-                (4, 1)) + rng.uniform(-0.3, 0.3, (4, 10))
+    pose = {"pelvis_tilt": -10.0, "hip_flexion_r": 30.0, "knee_angle_r": -60.0,
+            "ankle_angle_r": 10.0, "hip_flexion_l": -15.0, "knee_angle_l": -20.0,
+            "ankle_angle_l": -5.0}
+    q = np.tile([np.deg2rad(pose.get(name, 0.0)) for name in numeric.coordinate_names],
+                (4, 1)) + rng.uniform(-0.3, 0.3, (4, numeric.n_coordinates))
+    # inside every coordinate's range: beyond it OpenSim clamps moving points' coordinates
+    # and staticdyn does not (staticdyn/model/paths.py)
+    low, high = np.array([c.range for c in numeric.coordinates]).T
+    q = np.clip(q, low + 1e-3, high - 1e-3)
     q[:, numeric.coordinate_index("pelvis_ty")] = 0.95
     time = np.arange(4) * 0.01
     sto = write_sto(tmp_path / "q.sto", time,
