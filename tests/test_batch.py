@@ -277,7 +277,11 @@ def test_batch_interrupted_by_ctrl_c_resumes_where_it_stopped(project, client):
     process = subprocess.Popen([sys.executable, "-m", "staticdyn.cli", "batch", "--manifest",
                                 str(manifest), "--out", str(out), "--workers", "1", "--quiet"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                               env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                               # a suite started in the background of a non-interactive shell
+                               # ignores SIGINT, and a child inherits that: Python then never
+                               # raises KeyboardInterrupt (the batch ran to its end, exit 0)
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     summary = out / "batch_summary.csv"
     deadline = time.monotonic() + 240
     while not (summary.is_file() and len(summary.read_text().splitlines()) >= 2):
