@@ -92,6 +92,25 @@ def run_opensim_script(script: Path, task: dict[str, Any], directory: Path,
     return json.loads((directory / "result.json").read_text())
 
 
+def compliant_states_task(model, model_path: Path, states: dict[str, np.ndarray]
+                          ) -> dict[str, Any]:
+    """The task of tests/opensim_compliant_tendon.py: the model file and, per state, q, q̇,
+    activations, normalized tendon forces and their derivatives by name (``states``: arrays
+    (n_states, n) under ``q``, ``qd``, ``activation``, ``tendon_force``,
+    ``tendon_force_derivative``)."""
+    def by_name(names, values):
+        return dict(zip(names, map(float, values), strict=True))
+
+    coordinates, muscles = model.coordinate_names, model.muscle_names
+    return {"model": str(model_path), "states": [
+        {"q": by_name(coordinates, states["q"][i]), "qd": by_name(coordinates, states["qd"][i]),
+         "activation": by_name(muscles, states["activation"][i]),
+         "normalized_tendon_force": by_name(muscles, states["tendon_force"][i]),
+         "normalized_tendon_force_derivative": by_name(muscles,
+                                                       states["tendon_force_derivative"][i])}
+        for i in range(len(states["q"]))]}
+
+
 def run_opensim(task: dict[str, Any], workdir: Path, timeout: float = 600) -> dict[str, Any]:
     """Run one OpenSim task in a subprocess and return its result.
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from opensim_reference import run_opensim_script
+from opensim_reference import compliant_states_task, run_opensim_script
 
 from staticdyn.gait.musculoskeletal import node_function
 from staticdyn.io.trials import load_trial
@@ -45,22 +45,11 @@ def states(model):
             "tendon_force_derivative": rng.uniform(-5.0, 5.0, (N_STATES, m))}
 
 
-def _by_name(names, values):
-    return dict(zip(names, map(float, values), strict=True))
-
-
 @pytest.fixture(scope="module")
 def opensim(model, states, tmp_path_factory):
     directory = tmp_path_factory.mktemp("opensim_compliant_tendon")
     model_path = write_osim(model, directory / "moco_2d_gait.osim")
-    coordinates, muscles = model.coordinate_names, model.muscle_names
-    task = {"model": str(model_path), "states": [
-        {"q": _by_name(coordinates, states["q"][i]), "qd": _by_name(coordinates, states["qd"][i]),
-         "activation": _by_name(muscles, states["activation"][i]),
-         "normalized_tendon_force": _by_name(muscles, states["tendon_force"][i]),
-         "normalized_tendon_force_derivative": _by_name(muscles,
-                                                        states["tendon_force_derivative"][i])}
-        for i in range(N_STATES)]}
+    task = compliant_states_task(model, model_path, states)
     return run_opensim_script(HELPER, task, directory)["states"]
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from opensim_reference import run_opensim_script
+from opensim_reference import compliant_states_task, run_opensim_script
 
 from staticdyn.gait.musculoskeletal import node_function
 from staticdyn.model.builtin import load_model
@@ -108,14 +108,7 @@ def millard_by_opensim(millard, states, tmp_path_factory):
 def compliant_by_opensim(running, states, tmp_path_factory):
     directory = tmp_path_factory.mktemp("compliant_gait10dof18musc")
     path = write_osim(running, directory / "gait10dof18musc_running.osim")
-    coordinates, muscles = running.coordinate_names, running.muscle_names
-    task = {"model": str(path), "states": [
-        {"q": _by_name(coordinates, states["q"][i]), "qd": _by_name(coordinates, states["qd"][i]),
-         "activation": _by_name(muscles, states["activation"][i]),
-         "normalized_tendon_force": _by_name(muscles, states["tendon_force"][i]),
-         "normalized_tendon_force_derivative": _by_name(muscles,
-                                                        states["tendon_force_derivative"][i])}
-        for i in range(N_STATES)]}
+    task = compliant_states_task(running, path, states)
     return run_opensim_script(TESTS / "opensim_compliant_tendon.py", task, directory)["states"]
 
 
